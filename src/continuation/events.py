@@ -1,0 +1,258 @@
+"""Events: test functions evaluated at every point, sign-change detection and exact location.
+
+Every special point is an *event* in the BifurcationKit sense: a scalar test function of
+the point state whose sign change between two consecutive points triggers a location.
+
+========================  =================================  ==============================
+kind / name               test function                      location
+========================  =================================  ==============================
+fold / 'p'                dp/ds = t_p                        Newton on {F = 0, g_fold = 0}
+fold / monitor m          dm/ds = m_x . t                    Newton on {F = 0, g_m = 0}
+event / name              g(u, p)                            Newton on {F = 0, g = 0}
+target / 'p=v'            p - v                              Newton on {F = 0, p - v = 0}
+target / 'm=v'            m(u, p) - v                        Newton on {F = 0, m - v = 0}
+branch_point              sign det [[F_u, F_p], [t^T]]       bisection on the arclength
+bound / 'p_min', 'p_max'  p - bound                          Newton on {F = 0, p - b = 0}
+========================  =================================  ==============================
+
+``g_fold`` and ``g_m`` are the minimally augmented test functions of
+:mod:`continuation.fold`.  When an augmented Newton fails (or converges outside the step)
+the location falls back to bisection on the arclength, with full corrector convergence at
+every trial point.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, List, Optional
+
+import numpy as np
+
+from .constraints import ParameterValue, ScalarValue
+from .fold import FoldTestFunction, MonitorFoldTestFunction
+from .newton import bordered_newton
+from .options import ContinuationOptions
+from .problem import Problem
+from .results import StopReason
+from .state import PointState
+
+__all__ = ["TestFunction", "Location", "build_test_functions", "sign_changed", "locate"]
+
+
+@dataclass
+class TestFunction:
+    """A scalar function of the point state whose sign changes mark a special point.
+
+    Attributes
+    ----------
+    kind, name : str
+        Kind of special point and its name (see the module table).
+    value : callable
+        ``value(state) -> float``.
+    make_constraint : callable or None
+        ``make_constraint(previous, new, fraction) -> constraint`` for the augmented Newton
+        (fraction in [0, 1] locates the linear-interpolation guess); None means bisection.
+    stop_reason : StopReason or None
+        If set, the branch ends at this special point.
+    crossed : callable
+        ``crossed(previous_value, new_value) -> bool``; default :func:`sign_changed`.
+    """
+
+    kind: str
+    name: str
+    value: Callable[[PointState], float]
+    make_constraint: Optional[Callable] = None
+    stop_reason: Optional[StopReason] = None
+    crossed: Optional[Callable[[float, float], bool]] = None
+
+    def detected(self, previous: PointState, new: PointState) -> bool:
+        """True when the special point lies between ``previous`` and ``new``."""
+        crossed = sign_changed if self.crossed is None else self.crossed
+        return crossed(self.value(previous), self.value(new))
+
+
+@dataclass
+class Location:
+    """Result of locating one special point between two consecutive points.
+
+    Attributes
+    ----------
+    test : TestFunction
+    state : PointState
+        The located point (or the best available one when ``located`` is False).
+    arclength : float
+        Arclength offset of the point from the previous regular point.
+    located : bool
+    message : str
+    iterations : int
+    extra : dict
+    """
+
+    test: TestFunction
+    state: PointState
+    arclength: float
+    located: bool
+    message: str
+    iterations: int
+    extra: dict = field(default_factory=dict)
+
+
+def sign_changed(previous: float, new: float) -> bool:
+    """True when the test function changed sign from ``previous`` (nonzero) to ``new``.
+
+    An exact zero at the new point counts as a change; a zero at the previous point does
+    not (it was reported at the step before).
+    """
+    if not (np.isfinite(previous) and np.isfinite(new)) or previous == 0.0:
+        return False
+    return new == 0.0 or (previous > 0.0) != (new > 0.0)
+
+
+def _interpolate(previous: np.ndarray, new: np.ndarray, fraction: float) -> np.ndarray:
+    return (1.0 - fraction) * previous + fraction * new
+
+
+def build_test_functions(problem: Problem, options: ContinuationOptions) -> List[TestFunction]:
+    """All test functions for a run on ``problem`` (rebuilt after an adaptation)."""
+    permc = options.permc_spec
+    tests: List[TestFunction] = []
+    n = problem.n
+
+    if options.detect_folds:
+        def make_fold(previous, new, fraction):
+            b = _interpolate(previous.linearization.parameter_derivative,
+                             new.linearization.parameter_derivative, fraction)
+            c = _interpolate(previous.tangent[:n], new.tangent[:n], fraction)
+            return FoldTestFunction(b, c, permc)
+        tests.append(TestFunction("fold", "p", lambda s: float(s.tangent[-1]), make_fold))
+
+    for key in options.fold_monitors:
+        index = problem.scalar_index("monitor", key)
+
+        def make_monitor_fold(previous, new, fraction, key=key):
+            b = np.zeros(n + 1)
+            b[n] = 1.0
+            c = _interpolate(previous.tangent, new.tangent, fraction)
+            return MonitorFoldTestFunction(key, b, c, permc)
+        tests.append(TestFunction(
+            "fold", key, lambda s, i=index: float(np.dot(s.scalar_gradients[i], s.tangent)), make_monitor_fold))
+
+    if options.detect_branch_points:
+        tests.append(TestFunction("branch_point", "branch_point", lambda s: float(s.det_sign_augmented)))
+
+    for key in problem.event_names:
+        index = problem.scalar_index("event", key)
+        tests.append(TestFunction(
+            "event", key, lambda s, i=index: float(s.scalar_values[i]),
+            lambda previous, new, fraction, key=key: ScalarValue("event", key),
+            StopReason.EVENT if key in options.stop_events else None))
+
+    for value in options.p_targets:
+        tests.append(TestFunction(
+            "target", f"p={value:g}", lambda s, v=value: s.p - v,
+            lambda previous, new, fraction, v=value: ParameterValue(v)))
+    for key, values in options.monitor_targets.items():
+        index = problem.scalar_index("monitor", key)
+        for value in values:
+            tests.append(TestFunction(
+                "target", f"{key}={value:g}", lambda s, i=index, v=value: float(s.scalar_values[i] - v),
+                lambda previous, new, fraction, key=key, v=value: ScalarValue("monitor", key, v)))
+
+    # bounds: detected as soon as the new point lies outside (also when starting on a bound)
+    for name, bound, outside in (("p_min", options.p_min, lambda a, b: b < 0.0),
+                                 ("p_max", options.p_max, lambda a, b: b > 0.0)):
+        if np.isfinite(bound):
+            tests.append(TestFunction(
+                "bound", name, lambda s, b=bound: s.p - b,
+                lambda previous, new, fraction, b=bound: ParameterValue(b), StopReason.PARAMETER_BOUND,
+                outside))
+    return tests
+
+
+def _bisect(test: TestFunction, previous: PointState, new: PointState, ds: float, context,
+            options: ContinuationOptions, reason: str = "") -> Location:
+    """Bisection on the arclength s in (0, ds) with a full corrector at each trial point."""
+    low, high = 0.0, float(ds)
+    value_low = test.value(previous)
+    state_low, state_high = previous, new
+    iterations = 0
+    while high - low > options.bisection_tol and iterations < options.bisection_max_iter:
+        iterations += 1
+        middle = 0.5 * (low + high)
+        trial = context.trial_state(previous, middle)
+        if trial is None:  # e.g. exactly singular at the special point: nudge once
+            middle = low + 0.4999 * (high - low)
+            trial = context.trial_state(previous, middle)
+        if trial is None:
+            break
+        value = test.value(trial)
+        if value == 0.0:
+            return Location(test, trial, middle, True, f"{reason}test function exactly zero (bisection)",
+                            iterations)
+        if (value > 0.0) == (value_low > 0.0):
+            low, value_low, state_low = middle, value, trial
+        else:
+            high, state_high = middle, trial
+    converged = high - low <= options.bisection_tol
+    if converged:
+        middle = 0.5 * (low + high)
+        trial = context.trial_state(previous, middle)
+        if trial is not None:
+            return Location(test, trial, middle, True,
+                            f"{reason}located by bisection on the arclength (bracket {high - low:.1e})",
+                            iterations + 1)
+    # best available: the bracket end with the smaller |test function|
+    use_low = abs(test.value(state_low)) <= abs(test.value(state_high)) and state_low is not previous
+    state, s = (state_low, low) if use_low else (state_high, high)
+    message = (f"{reason}bisection stopped with bracket {high - low:.1e} after {iterations} trials"
+               + ("" if converged else " (corrector failed or iteration limit reached)"))
+    return Location(test, state, s, converged, message, iterations)
+
+
+def locate(test: TestFunction, previous: PointState, new: PointState, ds: float, context,
+           options: ContinuationOptions) -> Location:
+    """Locate the zero of ``test`` between two consecutive points.
+
+    Parameters
+    ----------
+    test : TestFunction
+    previous, new : PointState
+        Consecutive points between which the test function changed sign.
+    ds : float
+        Arclength step from ``previous`` to ``new``.
+    context : object
+        Provides ``problem``, ``theta``, ``metric``, ``complete_state(previous, result)``
+        (builds a PointState from a converged NewtonResult) and ``trial_state(previous, s)``
+        (corrected point at arclength s from ``previous``, or None).
+    options : ContinuationOptions
+
+    Returns
+    -------
+    Location
+    """
+    if test.make_constraint is None:
+        return _bisect(test, previous, new, ds, context, options)
+    value_previous, value_new = test.value(previous), test.value(new)
+    fraction = float(np.clip(value_previous / (value_previous - value_new), 0.0, 1.0)) \
+        if value_previous != value_new else 0.5
+    guess = _interpolate(previous.x, new.x, fraction)
+    constraint = test.make_constraint(previous, new, fraction)
+    n = context.problem.n
+    result = bordered_newton(context.problem, guess[:n], guess[n], context.theta, constraint,
+                             tol=options.locate_tol, step_tol=options.newton_step_tol,
+                             max_iter=options.locate_max_iter, permc_spec=options.permc_spec)
+    if result.converged:
+        state = context.complete_state(previous, result)
+        if state is not None:
+            s = context.metric.dot(previous.tangent, state.x - previous.x)
+            slack = 0.1 * ds
+            if -slack <= s <= ds + slack:
+                extra = constraint.extra() if hasattr(constraint, "extra") else {}
+                return Location(test, state, float(s), True,
+                                f"located by augmented Newton ({result.iterations} iterations)",
+                                result.iterations, extra)
+            reason = f"augmented Newton converged outside the step (s={s:.3g}, ds={ds:.3g}); "
+        else:
+            reason = "tangent singular at the augmented-Newton solution; "
+    else:
+        reason = f"augmented Newton failed: {result.message}; "
+    return _bisect(test, previous, new, ds, context, options, reason)

@@ -1,0 +1,46 @@
+"""The weighted inner product that defines the arclength (Keller's theta-weighting)."""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["ArclengthMetric"]
+
+
+class ArclengthMetric:
+    """Inner product ``<a, b> = sum(u_weights * a_u * b_u) + p_weight * a_p * b_p`` on (u, p).
+
+    Parameters
+    ----------
+    n : int
+        Number of unknowns u.
+    u_weights : None, float or array (n,)
+        ``None`` gives ``1 / n`` for every component, so that the u part is a mean square
+        and p is not swamped when n is large.  An array of the wrong length (possible after
+        an adaptation) also falls back to ``1 / n``.
+    p_weight : float
+        Weight of the parameter.
+    """
+
+    def __init__(self, n: int, u_weights=None, p_weight: float = 1.0):
+        self.n = int(n)
+        if u_weights is None or (np.ndim(u_weights) == 1 and np.size(u_weights) != self.n):
+            weights = np.full(self.n, 1.0 / self.n)
+        else:
+            weights = np.broadcast_to(np.asarray(u_weights, dtype=float), (self.n,)).copy()
+        self.weights = np.append(weights, float(p_weight))
+
+    def dot(self, a: np.ndarray, b: np.ndarray) -> float:
+        """Weighted inner product of two vectors of length n + 1."""
+        return float(np.dot(self.weights * a, b))
+
+    def norm(self, a: np.ndarray) -> float:
+        """Weighted norm of a vector of length n + 1."""
+        return float(np.sqrt(max(self.dot(a, a), 0.0)))
+
+    def normalize(self, a: np.ndarray) -> np.ndarray:
+        """``a / norm(a)``."""
+        return a / self.norm(a)
+
+    def row(self, tangent: np.ndarray) -> np.ndarray:
+        """The linear form ``x -> <tangent, x>`` as a row vector (W tangent)."""
+        return self.weights * tangent

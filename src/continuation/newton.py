@@ -1,0 +1,190 @@
+"""Newton solvers: natural (fixed p) and bordered (F = 0 plus one scalar constraint).
+
+The bordered solver is the corrector of the pseudo-arclength method (constraint
+``t . (x - x_pred) = 0``) and also locates special points (constraint = event, target,
+fold test function).  Each iteration costs one CasADi evaluation of (F, J_u, F_p), one
+evaluation of the constraint and one sparse LU of
+
+    [[F_u, F_p],
+     [g_u, g_p]].
+
+Convergence requires both ``max|F| <= tol`` (and ``|g| <= tol``) and a last Newton update
+with ``max|dx| <= step_tol``.  Failures never raise: they are reported in
+:class:`NewtonResult`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from .linalg import SingularMatrixError, factorize, solve
+from .problem import Linearization, Problem
+
+__all__ = ["NewtonResult", "natural_newton", "bordered_newton"]
+
+
+@dataclass
+class NewtonResult:
+    """Outcome of a Newton solve.
+
+    Attributes
+    ----------
+    converged : bool
+    u : array (n,)
+    p : float
+    iterations : int
+        Number of linear solves performed.
+    residual_norm : float
+        max|F| at the returned point.
+    step_norm : float
+        max|dx| of the last update.
+    linearization : Linearization or None
+        F, J_u, F_p at the returned point (reused for the tangent).
+    singular : bool
+        True when the failure was a singular linear system (non-finite residuals are not).
+    message : str
+        Human-readable outcome.
+    constraint_value : float
+        Value of the scalar constraint at the returned point (bordered solver only).
+    """
+
+    converged: bool
+    u: np.ndarray
+    p: float
+    iterations: int
+    residual_norm: float
+    step_norm: float
+    linearization: Optional[Linearization]
+    singular: bool = False
+    message: str = ""
+    constraint_value: float = 0.0
+
+
+def _max_norm(vector: np.ndarray) -> float:
+    if vector.size == 0:
+        return 0.0
+    value = float(np.max(np.abs(vector)))
+    return value if np.isfinite(value) else np.inf
+
+
+def natural_newton(problem: Problem, u0: np.ndarray, p: float, theta: np.ndarray, *, tol: float,
+                   step_tol: float, max_iter: int, permc_spec: str = "COLAMD") -> NewtonResult:
+    """Solve F(u, p) = 0 for u at fixed p.
+
+    Parameters
+    ----------
+    problem : Problem
+    u0 : array (n,)
+        Initial guess.
+    p : float
+        Fixed parameter.
+    theta : array
+        Fixed parameters (already validated).
+    tol, step_tol : float
+        Tolerances on max|F| and on max|du| of the last update.
+    max_iter : int
+        Maximal number of iterations.
+    permc_spec : str
+        splu column ordering.
+
+    Returns
+    -------
+    NewtonResult
+    """
+    u = np.array(u0, dtype=float)
+    p = float(p)
+    linearization = problem.linearize(u, p, theta)
+    step_norm = np.inf
+    for iteration in range(max_iter + 1):
+        residual_norm = linearization.residual_norm
+        if not linearization.is_finite():
+            return NewtonResult(False, u, p, iteration, residual_norm, step_norm, linearization, False,
+                                f"non-finite residual or Jacobian after {iteration} iterations")
+        if iteration > 0 and residual_norm <= tol and step_norm <= step_tol:
+            return NewtonResult(True, u, p, iteration, residual_norm, step_norm, linearization,
+                                message=f"converged in {iteration} iterations")
+        if iteration == max_iter:
+            break
+        try:
+            lu = factorize(problem.jacobian_matrix(linearization.jacobian_values), permc_spec)
+            du = solve(lu, -linearization.residual)
+        except SingularMatrixError as error:
+            return NewtonResult(False, u, p, iteration, residual_norm, step_norm, linearization, True,
+                                f"singular Jacobian F_u at iteration {iteration + 1}: {error}")
+        u = u + du
+        step_norm = _max_norm(du)
+        linearization = problem.linearize(u, p, theta)
+    return NewtonResult(False, u, p, max_iter, linearization.residual_norm, step_norm, linearization,
+                        message=(f"no convergence in {max_iter} iterations (last |F|_max="
+                                 f"{linearization.residual_norm:.3e}, last |du|_max={step_norm:.3e})"))
+
+
+def bordered_newton(problem: Problem, u0: np.ndarray, p0: float, theta: np.ndarray, constraint, *,
+                    tol: float, step_tol: float, max_iter: int,
+                    permc_spec: str = "COLAMD") -> NewtonResult:
+    """Solve {F(u, p) = 0, g(u, p) = 0} for x = (u, p) by Newton on the bordered system.
+
+    Parameters
+    ----------
+    problem : Problem
+    u0, p0 : array (n,), float
+        Initial guess (e.g. the predictor).
+    theta : array
+        Fixed parameters (already validated).
+    constraint : object
+        Provides ``evaluate(problem, theta, u, p, linearization) -> (g, grad_x g)``, see
+        :mod:`continuation.constraints` and :mod:`continuation.fold`.
+    tol, step_tol : float
+        Tolerances on max(|F|_max, |g|) and on max|dx| of the last update.
+    max_iter : int
+        Maximal number of iterations (linear solves).
+    permc_spec : str
+        splu column ordering.
+
+    Returns
+    -------
+    NewtonResult
+    """
+    n = problem.n
+    u = np.array(u0, dtype=float)
+    p = float(p0)
+    assembler = problem.bordered_assembler(1)
+    linearization = problem.linearize(u, p, theta)
+    step_norm = np.inf
+    value = np.nan
+    for iteration in range(max_iter + 1):
+        residual_norm = linearization.residual_norm
+        if not linearization.is_finite():
+            return NewtonResult(False, u, p, iteration, residual_norm, step_norm, linearization, False,
+                                f"non-finite residual or Jacobian after {iteration} iterations", value)
+        try:
+            value, gradient = constraint.evaluate(problem, theta, u, p, linearization)
+        except SingularMatrixError as error:
+            return NewtonResult(False, u, p, iteration, residual_norm, step_norm, linearization, True,
+                                f"singular test-function system at iteration {iteration}: {error}", value)
+        if not (np.isfinite(value) and np.all(np.isfinite(gradient))):
+            return NewtonResult(False, u, p, iteration, residual_norm, step_norm, linearization, False,
+                                f"non-finite constraint after {iteration} iterations", value)
+        if iteration > 0 and residual_norm <= tol and abs(value) <= tol and step_norm <= step_tol:
+            return NewtonResult(True, u, p, iteration, residual_norm, step_norm, linearization,
+                                message=f"converged in {iteration} iterations", constraint_value=value)
+        if iteration == max_iter:
+            break
+        matrix = assembler.assemble(linearization.jacobian_values, linearization.parameter_derivative,
+                                    gradient[:n], gradient[n])
+        try:
+            lu = factorize(matrix, permc_spec)
+            dx = solve(lu, -np.append(linearization.residual, value))
+        except SingularMatrixError as error:
+            return NewtonResult(False, u, p, iteration, residual_norm, step_norm, linearization, True,
+                                f"singular bordered Jacobian at iteration {iteration + 1}: {error}", value)
+        u = u + dx[:n]
+        p = p + float(dx[n])
+        step_norm = _max_norm(dx)
+        linearization = problem.linearize(u, p, theta)
+    return NewtonResult(False, u, p, max_iter, linearization.residual_norm, step_norm, linearization,
+                        message=(f"no convergence in {max_iter} iterations (last |F|_max="
+                                 f"{linearization.residual_norm:.3e}, |g|={abs(value):.3e}, last |dx|_max="
+                                 f"{step_norm:.3e})"), constraint_value=value)

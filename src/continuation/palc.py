@@ -1,0 +1,378 @@
+"""Pseudo-arclength continuation: the main loop.
+
+One step: tangent predictor -> bordered Newton corrector -> tangent at the new point
+(one extra LU, which also gives every determinant sign) -> branch-jump guard -> event
+detection and location -> record -> optional adaptation -> step-size update.
+"""
+from __future__ import annotations
+
+import time
+from typing import List, Optional
+
+import numpy as np
+
+from .constraints import ArclengthConstraint
+from .events import Location, TestFunction, build_test_functions, locate
+from .linalg import SingularMatrixError
+from .metric import ArclengthMetric
+from .newton import NewtonResult, bordered_newton, natural_newton
+from .options import ContinuationOptions
+from .predictor import compute_tangent, tangent_predictor
+from .problem import Problem
+from .results import Branch, BranchPoint, SpecialPoint, StopContinuation, StopReason
+from .state import PointState
+from .stepcontrol import grow_step, shrink_step, step_rejection
+
+__all__ = ["continuation", "validate_run"]
+
+_STATISTICS = ("steps_accepted", "retries", "rejected_newton", "rejected_singular", "rejected_angle",
+               "rejected_distance", "newton_iterations", "special_points", "location_failures",
+               "adaptations")
+
+
+class _Stop(Exception):
+    """Internal: end the branch with a reason and message."""
+
+    def __init__(self, reason: StopReason, message: str):
+        super().__init__(message)
+        self.reason, self.message = reason, message
+
+
+def validate_run(problem: Problem, options: ContinuationOptions) -> None:
+    """Check that names in ``options`` exist in ``problem`` (ValueError otherwise)."""
+    if not isinstance(problem, Problem):
+        raise ValueError(f"problem must be a continuation.Problem, got {type(problem).__name__}")
+    for key in options.fold_monitors:
+        if key not in problem.differentiable_monitors:
+            raise ValueError(f"ContinuationOptions.fold_monitors: {key!r} is not a differentiable (CasADi) "
+                             f"monitor of {problem.name}; available: {sorted(problem.differentiable_monitors)}")
+    for key in options.monitor_targets:
+        if key not in problem.differentiable_monitors:
+            raise ValueError(f"ContinuationOptions.monitor_targets: {key!r} is not a differentiable (CasADi) "
+                             f"monitor of {problem.name}; available: {sorted(problem.differentiable_monitors)}")
+    for key in options.stop_events:
+        if key not in problem.events:
+            raise ValueError(f"ContinuationOptions.stop_events: {key!r} is not an event of {problem.name}; "
+                             f"available: {sorted(problem.events)}")
+    if options.initial_tangent is not None and options.initial_tangent.size != problem.n + 1:
+        raise ValueError(f"ContinuationOptions.initial_tangent must have n + 1 = {problem.n + 1} elements, "
+                         f"got {options.initial_tangent.size}")
+
+
+class _Tracer:
+    """State of one continuation run (problem may change through adaptation)."""
+
+    def __init__(self, problem: Problem, theta: np.ndarray, options: ContinuationOptions):
+        self.options = options
+        self.branch = Branch()
+        self.statistics = {key: 0 for key in _STATISTICS}
+        self.timing = {"start": 0.0, "steps": 0.0, "location": 0.0, "adaptation": 0.0}
+        self.targets_reached = set()
+        self._set_problem(problem, theta)
+
+    # ------------------------------------------------------------------ problem
+    def _set_problem(self, problem: Problem, theta: np.ndarray) -> None:
+        self.problem = problem
+        self.theta = theta
+        self.metric = ArclengthMetric(problem.n, self.options.u_weights, self.options.p_weight)
+        self.tests: List[TestFunction] = build_test_functions(problem, self.options)
+        self.target_names = {t.name for t in self.tests if t.kind == "target"}
+        self.branch.problems.append(problem)
+        self.problem_index = len(self.branch.problems) - 1
+
+    # ------------------------------------------------------------------ states
+    def make_state(self, result: NewtonResult, border_row: np.ndarray, orientation: int = 1) -> PointState:
+        """PointState from a converged solve; raises SingularMatrixError if no tangent."""
+        tangent = compute_tangent(self.problem, result.linearization, border_row, self.metric,
+                                  self.options.permc_spec, orientation)
+        values, gradients = self.problem.scalar_values_and_gradients(result.u, result.p, self.theta)
+        return PointState(result.u, result.p, tangent.tangent, tangent.det_sign_augmented,
+                          result.linearization, values, gradients, result.iterations, result.residual_norm)
+
+    def complete_state(self, previous: PointState, result: NewtonResult) -> Optional[PointState]:
+        """State of a located point, tangent oriented along ``previous.tangent``."""
+        try:
+            return self.make_state(result, self.metric.row(previous.tangent))
+        except SingularMatrixError:
+            return None
+
+    def correct(self, previous: PointState, ds: float, max_iter: int):
+        """Predictor + pseudo-arclength corrector; returns (NewtonResult, x_predicted)."""
+        u_predicted, p_predicted = tangent_predictor(previous.u, previous.p, previous.tangent, ds)
+        x_predicted = np.append(u_predicted, p_predicted)
+        constraint = ArclengthConstraint(self.metric.row(previous.tangent), x_predicted)
+        options = self.options
+        result = bordered_newton(self.problem, u_predicted, p_predicted, self.theta, constraint,
+                                 tol=options.newton_tol, step_tol=options.newton_step_tol,
+                                 max_iter=max_iter, permc_spec=options.permc_spec)
+        return result, x_predicted
+
+    def trial_state(self, previous: PointState, s: float) -> Optional[PointState]:
+        """Corrected point at arclength ``s`` from ``previous`` (bisection), or None."""
+        result, _ = self.correct(previous, s, max(self.options.newton_max_iter, self.options.locate_max_iter))
+        if not result.converged:
+            return None
+        return self.complete_state(previous, result)
+
+    # ------------------------------------------------------------------ recording
+    def record(self, state: PointState, step_size: float, special: str = "") -> int:
+        """Append a point to the branch; returns its index."""
+        problem, theta = self.problem, self.theta
+        monitors = problem.monitor_values(state.u, state.p, theta, state.scalar_values)
+        det_sign_monitors = {
+            key: state.det_sign_extended(state.scalar_gradients[problem.scalar_index("monitor", key)])
+            for key in self.options.fold_monitors}
+        point = BranchPoint(
+            u=state.u, p=float(state.p), tangent=state.tangent, monitors=monitors,
+            det_sign_jacobian=state.det_sign_jacobian, det_sign_augmented=int(state.det_sign_augmented),
+            det_sign_monitors=det_sign_monitors, newton_iterations=int(state.newton_iterations),
+            step_size=float(step_size), residual_norm=float(state.residual_norm), special=special,
+            problem_index=self.problem_index, theta=theta.copy())
+        self.branch.points.append(point)
+        callback = self.options.point_callback
+        if callback is not None:
+            values = callback(state.u, state.p, theta)  # may raise StopContinuation
+            if values is not None:
+                point.callback_values = {str(k): float(v) for k, v in dict(values).items()}
+        return len(self.branch.points) - 1
+
+    def record_special(self, location: Location) -> Optional[StopReason]:
+        """Insert a located special point; returns a stop reason if it ends the branch."""
+        test, state = location.test, location.state
+        index = self.record(state, location.arclength, f"{test.kind}:{test.name}")
+        point = self.branch.points[index]
+        self.branch.special_points.append(SpecialPoint(
+            kind=test.kind, name=test.name, index=index, u=state.u, p=float(state.p),
+            monitors=dict(point.monitors), tangent=state.tangent, residual_norm=float(state.residual_norm),
+            located=location.located, message=location.message, newton_iterations=location.iterations,
+            extra=location.extra))
+        self.statistics["special_points"] += 1
+        if not location.located:
+            self.statistics["location_failures"] += 1
+        if self.options.verbose:
+            print(f"  special {test.kind}:{test.name} at p={state.p:.10g} ({location.message})")
+        if test.stop_reason is not None:
+            return test.stop_reason
+        if test.kind == "target" and self.options.stop_at_targets:
+            self.targets_reached.add(test.name)
+            if self.targets_reached >= self.target_names:
+                return StopReason.TARGET_REACHED
+        return None
+
+    # ------------------------------------------------------------------ start
+    def start(self, u0: np.ndarray, p0: float, direction: int) -> PointState:
+        options = self.options
+        result = natural_newton(self.problem, u0, p0, self.theta, tol=options.newton_tol,
+                                step_tol=options.newton_step_tol, max_iter=options.start_max_iter,
+                                permc_spec=options.permc_spec)
+        if not result.converged:
+            raise _Stop(StopReason.START_FAILED, f"Newton at fixed p0={p0:.10g} failed: {result.message}")
+        n = self.problem.n
+        if options.initial_tangent is not None:
+            border = self.metric.row(self.metric.normalize(options.initial_tangent))
+        else:
+            border = np.zeros(n + 1)
+            border[n] = 1.0
+        try:
+            state = self.make_state(result, border, direction)
+        except SingularMatrixError as error:
+            raise _Stop(StopReason.SINGULAR, f"cannot compute the initial tangent at p0={p0:.10g} ({error}); "
+                                             "F_u is singular: supply options.initial_tangent")
+        if options.initial_tangent is None and abs(state.tangent[-1]) < 1e-8:
+            raise _Stop(StopReason.SINGULAR, f"dp/ds = {state.tangent[-1]:.2e} ~ 0 at p0={p0:.10g} (F_u nearly "
+                                             "singular): supply options.initial_tangent")
+        return state
+
+    # ------------------------------------------------------------------ one step
+    def step(self, previous: PointState, ds: float):
+        """Accepted (state, ds_used) after retries; raises _Stop at ds_min."""
+        options = self.options
+        while True:
+            result, x_predicted = self.correct(previous, ds, options.newton_max_iter)
+            self.statistics["newton_iterations"] += result.iterations
+            failure, kind = None, "newton"
+            if result.converged:
+                try:
+                    state = self.make_state(result, self.metric.row(previous.tangent))
+                except SingularMatrixError as error:
+                    failure, kind = f"singular augmented Jacobian at the corrected point ({error})", "singular"
+                else:
+                    failure = step_rejection(previous.tangent, state.tangent, x_predicted, state.x, ds,
+                                             self.metric, options)
+                    if failure is None:
+                        return state, ds
+                    kind = "angle" if failure.startswith("angle") else "distance"
+            else:
+                failure, kind = result.message, ("singular" if result.singular else "newton")
+            self.statistics[f"rejected_{kind}"] += 1
+            new_ds = shrink_step(ds, options)
+            if new_ds is None:
+                reason = StopReason.SINGULAR if kind == "singular" else StopReason.STEP_TOO_SMALL
+                raise _Stop(reason, (
+                    f"step rejected at ds_min={options.ds_min:g} from p={previous.p:.10g}: {failure} "
+                    f"(last residual |F|_max={result.residual_norm:.3e}, {result.iterations} Newton iterations)"))
+            self.statistics["retries"] += 1
+            if options.verbose:
+                print(f"  retry ds={new_ds:.3e}: {failure}")
+            ds = new_ds
+
+    def special_points(self, previous: PointState, new: PointState, ds: float) -> List[Location]:
+        """Detect and locate all special points between two consecutive points, in order."""
+        locations = []
+        for test in self.tests:
+            if test.detected(previous, new):
+                locations.append(locate(test, previous, new, ds, self, self.options))
+        return sorted(locations, key=lambda location: location.arclength)
+
+    # ------------------------------------------------------------------ adaptation
+    def maybe_adapt(self, state: PointState, n_steps: int) -> PointState:
+        options = self.options
+        if options.adapt is None:
+            return state
+        due = options.adapt_every > 0 and n_steps % options.adapt_every == 0
+        if not due and options.needs_adaptation is not None:
+            due = bool(options.needs_adaptation(state.u, state.p, self.theta))
+        if not due:
+            return state
+        clock = time.perf_counter()
+        output = options.adapt(state.u.copy(), state.p, state.tangent.copy(), self.theta.copy())
+        if output is None:
+            self.timing["adaptation"] += time.perf_counter() - clock
+            return state
+        try:
+            new_problem, new_u, new_tangent_u, new_theta = output
+        except (TypeError, ValueError):
+            raise ValueError("options.adapt must return None or (problem, u, tangent_u, theta)")
+        validate_run(new_problem, options)
+        if set(new_problem.monitor_names) != set(self.problem.monitor_names) or \
+                set(new_problem.event_names) != set(self.problem.event_names):
+            raise ValueError("options.adapt returned a problem with different monitor or event names")
+        new_theta = new_problem.check_theta(new_theta)
+        new_u = new_problem.check_u(new_u, "u returned by options.adapt")
+        old_tangent = state.tangent
+        self._set_problem(new_problem, new_theta)
+        n = new_problem.n
+        if new_tangent_u is not None:
+            new_tangent_u = np.asarray(new_tangent_u, dtype=float).ravel()
+            if new_tangent_u.size != n:
+                raise ValueError(f"tangent_u returned by options.adapt must have {n} elements")
+            guess = self.metric.normalize(np.append(new_tangent_u, old_tangent[-1]))
+            border, orientation = self.metric.row(guess), 1
+        else:
+            guess = None
+            border = np.zeros(n + 1)
+            border[n] = 1.0
+            orientation = -1 if old_tangent[-1] < 0 else 1
+        result = natural_newton(new_problem, new_u, state.p, new_theta, tol=options.newton_tol,
+                                step_tol=options.newton_step_tol, max_iter=options.start_max_iter,
+                                permc_spec=options.permc_spec)
+        if not result.converged and guess is not None:  # e.g. at a fold: keep the arclength constraint
+            constraint = ArclengthConstraint(border, np.append(new_u, state.p))
+            result = bordered_newton(new_problem, new_u, state.p, new_theta, constraint,
+                                     tol=options.newton_tol, step_tol=options.newton_step_tol,
+                                     max_iter=options.start_max_iter, permc_spec=options.permc_spec)
+        if not result.converged:
+            raise _Stop(StopReason.ADAPTATION_FAILED,
+                        f"no convergence on the adapted problem at p={state.p:.10g}: {result.message}")
+        try:
+            new_state = self.make_state(result, border, orientation)
+        except SingularMatrixError as error:
+            raise _Stop(StopReason.ADAPTATION_FAILED, f"no tangent on the adapted problem at p={state.p:.10g} "
+                                                      f"({error}); return tangent_u from options.adapt")
+        last = self.branch.points.pop()
+        self.record(new_state, last.step_size, last.special)
+        self.statistics["adaptations"] += 1
+        self.timing["adaptation"] += time.perf_counter() - clock
+        return new_state
+
+    # ------------------------------------------------------------------ run
+    def run(self, u0: np.ndarray, p0: float, direction: int) -> Branch:
+        options = self.options
+        clock_total = time.perf_counter()
+        try:
+            try:
+                state = self.start(u0, p0, direction)
+                self.record(state, 0.0)
+                self.timing["start"] = time.perf_counter() - clock_total
+                ds = options.ds
+                n_steps = 0
+                while True:
+                    if n_steps >= options.max_steps:
+                        raise _Stop(StopReason.MAX_STEPS, f"max_steps={options.max_steps} accepted steps done")
+                    clock = time.perf_counter()
+                    new, ds_used = self.step(state, ds)
+                    n_steps += 1
+                    self.statistics["steps_accepted"] = n_steps
+                    self.timing["steps"] += time.perf_counter() - clock
+                    clock = time.perf_counter()
+                    locations = self.special_points(state, new, ds_used)
+                    self.timing["location"] += time.perf_counter() - clock
+                    for location in locations:
+                        reason = self.record_special(location)
+                        if reason is not None:
+                            raise _Stop(reason, f"{location.test.kind} {location.test.name!r} reached at "
+                                                f"p={location.state.p:.10g}")
+                    self.record(new, ds_used)
+                    if options.verbose:
+                        print(f"step {n_steps:5d}  p={new.p:.10g}  ds={ds_used:.3e}  "
+                              f"newton={new.newton_iterations}  |F|={new.residual_norm:.2e}")
+                    new = self.maybe_adapt(new, n_steps)
+                    ds = grow_step(ds_used, new.newton_iterations, options)
+                    state = new
+            except StopContinuation as stop:
+                raise _Stop(StopReason.CALLBACK, str(stop) or "stopped by a user callback")
+        except _Stop as stop:
+            self.branch.stop_reason, self.branch.stop_message = stop.reason, stop.message
+        total = time.perf_counter() - clock_total
+        self.timing["total"] = total
+        steps = max(self.statistics["steps_accepted"], 1)
+        self.timing["per_step"] = (total - self.timing["start"]) / steps
+        self.branch.statistics = dict(self.statistics)
+        self.branch.timing = dict(self.timing)
+        return self.branch
+
+
+def continuation(problem: Problem, u0, p0: float, options: Optional[ContinuationOptions] = None,
+                 theta=None, direction: int = 1) -> Branch:
+    """Trace a branch of F(u, p; theta) = 0 by pseudo-arclength continuation.
+
+    Parameters
+    ----------
+    problem : Problem
+    u0 : array (n,)
+        Approximate solution at ``p0`` (first converged by Newton at fixed p0).
+    p0 : float
+        Starting parameter, inside [p_min, p_max].
+    options : ContinuationOptions, optional
+    theta : array, optional
+        Fixed parameters (default: ``problem.theta``).
+    direction : {+1, -1}
+        Initial sign of dp/ds (or of the projection on ``options.initial_tangent``).
+
+    Returns
+    -------
+    Branch
+        Never raises for numerical failures: see ``branch.stop_reason`` / ``stop_message``.
+
+    Raises
+    ------
+    ValueError
+        For invalid inputs (sizes, names, options, direction).
+    """
+    options = ContinuationOptions() if options is None else options
+    if not isinstance(options, ContinuationOptions):
+        raise ValueError(f"options must be a ContinuationOptions, got {type(options).__name__}")
+    validate_run(problem, options)
+    if direction not in (1, -1):
+        raise ValueError(f"direction must be +1 or -1, got {direction!r}")
+    try:
+        p0 = float(p0)
+    except (TypeError, ValueError):
+        raise ValueError(f"p0 must be a number, got {p0!r}")
+    if not np.isfinite(p0):
+        raise ValueError(f"p0 must be finite, got {p0!r}")
+    if not options.p_min <= p0 <= options.p_max:
+        raise ValueError(f"p0={p0!r} lies outside [p_min, p_max] = [{options.p_min!r}, {options.p_max!r}]")
+    u0 = problem.check_u(u0)
+    theta = problem.check_theta(theta)
+    return _Tracer(problem, theta, options).run(u0, p0, int(direction))

@@ -1,0 +1,102 @@
+"""Tangent computation and the tangent predictor.
+
+The tangent t = (t_u, t_p) spans the null space of [F_u, F_p].  It is obtained from the
+bordered system
+
+    [[F_u, F_p],      [0]
+     [  r^T   ]] z  = [1]
+
+with r = W t_previous (or e_p, or W t_initial at the start), which also orients it
+(<t_previous, z>_W = 1 > 0 carries the direction through folds).  The LU factors give the
+sign of det [[F_u, F_p], [r^T]]; by linearity in the last row
+
+    det [[F_u, F_p], [q^T]] = (q . t) det [[F_u, F_p], [(W t)^T]]      for every q,
+
+so the signs of det F_u (q = e_p) and of the extended Jacobian of a monitor
+(q = grad m) follow from that single factorisation: sign det F_u = s * sign(t_p) and
+sign det [[F_u, F_p], [m_x]] = s * sign(dm/ds), with s = sign det [[F_u, F_p], [(W t)^T]].
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .linalg import factorize, lu_determinant_sign, solve
+from .metric import ArclengthMetric
+from .problem import Linearization, Problem
+
+__all__ = ["TangentResult", "compute_tangent", "tangent_predictor", "orientation_sign"]
+
+
+@dataclass
+class TangentResult:
+    """Unit tangent (in the arclength metric) and determinant sign of the augmented Jacobian.
+
+    Attributes
+    ----------
+    tangent : array (n + 1,)
+    det_sign_augmented : int
+        sign det [[F_u, F_p], [(W t)^T]] for the oriented tangent t.
+    """
+
+    tangent: np.ndarray
+    det_sign_augmented: int
+
+    @property
+    def det_sign_jacobian(self) -> int:
+        """sign det F_u = det_sign_augmented * sign(t_p)."""
+        return int(self.det_sign_augmented * np.sign(self.tangent[-1]))
+
+    def det_sign_extended(self, gradient: np.ndarray) -> int:
+        """sign det [[F_u, F_p], [gradient^T]] (e.g. the gradient of a fold monitor)."""
+        return int(self.det_sign_augmented * np.sign(np.dot(gradient, self.tangent)))
+
+
+def orientation_sign(value: float) -> int:
+    """+1 or -1 (zero counts as +1)."""
+    return -1 if value < 0 else 1
+
+
+def compute_tangent(problem: Problem, linearization: Linearization, border_row: np.ndarray,
+                    metric: ArclengthMetric, permc_spec: str = "COLAMD",
+                    orientation: int = 1) -> TangentResult:
+    """Null vector of [F_u, F_p] bordered by ``border_row``, normalised in ``metric``.
+
+    Parameters
+    ----------
+    problem : Problem
+    linearization : Linearization
+        F_u and F_p at the point.
+    border_row : array (n + 1,)
+        Row r closing the system; the result satisfies sign(r . t) = ``orientation``.
+    metric : ArclengthMetric
+    permc_spec : str
+    orientation : {+1, -1}
+
+    Returns
+    -------
+    TangentResult
+
+    Raises
+    ------
+    SingularMatrixError
+        When the bordered matrix is singular (e.g. at a branch point).
+    """
+    n = problem.n
+    matrix = problem.bordered_assembler(1).assemble(
+        linearization.jacobian_values, linearization.parameter_derivative, border_row[:n], border_row[n])
+    lu = factorize(matrix, permc_spec)
+    unit = np.zeros(n + 1)
+    unit[n] = 1.0
+    z = solve(lu, unit)
+    tangent = orientation * metric.normalize(z)
+    # r . z = 1 > 0, hence sign(r . t) = orientation and, by linearity in the last row,
+    # sign det [[F_u, F_p], [(W t)^T]] = sign det [[F_u, F_p], [r^T]] * orientation.
+    return TangentResult(tangent, lu_determinant_sign(lu) * orientation)
+
+
+def tangent_predictor(u: np.ndarray, p: float, tangent: np.ndarray, ds: float):
+    """Euler predictor ``x + ds * t``; returns (u_predicted, p_predicted)."""
+    n = u.size
+    return u + ds * tangent[:n], float(p + ds * tangent[n])

@@ -1,0 +1,347 @@
+"""The continuation problem: a residual F(u, p[, theta]) = 0 and its derived functions.
+
+:class:`Problem` wraps a CasADi ``Function`` and builds, once, with algorithmic
+differentiation:
+
+* ``F``, the nonzeros of ``J_u = dF/du`` (fixed sparsity pattern) and ``F_p = dF/dp`` in a
+  single function (the hot path of every Newton iteration);
+* values and gradients with respect to ``x = (u, p)`` of all differentiable monitors and of
+  the events;
+* the directional second derivative ``grad_x (w^T F_x v)`` needed to locate folds, and
+  (lazily, per monitor) Hessian-vector products of monitors for monitor folds.
+
+Every function is evaluated through CasADi's buffer interface (no DM conversions).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Dict, Mapping, Optional, Union
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sparse
+
+from .linalg import BorderedAssembler
+
+__all__ = ["Problem", "Linearization", "RESERVED_NAMES"]
+
+#: Names that monitors, events and point-callback values must not use (dataset variables).
+RESERVED_NAMES = frozenset({
+    "p", "point", "special", "step_size", "newton_iterations", "residual_norm",
+    "det_sign_jacobian", "det_sign_augmented", "n_unknowns", "problem_index", "arclength",
+})
+
+MonitorLike = Union[ca.Function, Callable[[np.ndarray, float], float]]
+
+
+class _BufferedFunction:
+    """Evaluate a CasADi Function with dense inputs/outputs through preallocated buffers."""
+
+    def __init__(self, function: ca.Function):
+        self.function = function
+        self._inputs = [np.zeros(function.nnz_in(i)) for i in range(function.n_in())]
+        self._outputs = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
+        buffer, self._evaluate = function.buffer()
+        for i, array in enumerate(self._inputs):
+            buffer.set_arg(i, memoryview(array))
+        for i, array in enumerate(self._outputs):
+            buffer.set_res(i, memoryview(array))
+        self._buffer = buffer  # keep alive
+
+    def __call__(self, *arguments) -> list:
+        for target, value in zip(self._inputs, arguments):
+            target[...] = value
+        self._evaluate()
+        return [array.copy() for array in self._outputs]
+
+
+@dataclass
+class Linearization:
+    """Residual and first derivatives at one point.
+
+    Attributes
+    ----------
+    residual : array (n,)
+        F(u, p).
+    jacobian_values : array (nnz,)
+        Nonzeros of J_u in CSC order of :attr:`Problem.jacobian_pattern`.
+    parameter_derivative : array (n,)
+        F_p(u, p).
+    """
+
+    residual: np.ndarray
+    jacobian_values: np.ndarray
+    parameter_derivative: np.ndarray
+
+    @property
+    def residual_norm(self) -> float:
+        """Max-norm of the residual (inf if not finite)."""
+        if self.residual.size == 0:
+            return 0.0
+        value = float(np.max(np.abs(self.residual)))
+        return value if np.isfinite(value) else np.inf
+
+    def is_finite(self) -> bool:
+        """True when residual and derivatives are all finite."""
+        return bool(np.all(np.isfinite(self.residual)) and np.all(np.isfinite(self.jacobian_values))
+                    and np.all(np.isfinite(self.parameter_derivative)))
+
+
+def _check_function(name: str, function: ca.Function, n: int, n_theta: Optional[int],
+                    scalar: bool) -> None:
+    if function.n_in() not in (2, 3):
+        raise ValueError(f"{name} must have inputs (u, p) or (u, p, theta), got {function.n_in()} inputs")
+    if function.n_in() == 3 and n_theta is None:
+        raise ValueError(f"{name} takes theta but the residual does not")
+    if function.numel_in(0) != n:
+        raise ValueError(f"{name}: input u must have {n} elements, got {function.numel_in(0)}")
+    if function.numel_in(1) != 1:
+        raise ValueError(f"{name}: input p must be a scalar, got {function.numel_in(1)} elements")
+    if function.n_in() == 3 and function.numel_in(2) != n_theta:
+        raise ValueError(f"{name}: input theta must have {n_theta} elements, got {function.numel_in(2)}")
+    for i in range(function.n_in()):
+        if not function.sparsity_in(i).is_dense():
+            raise ValueError(f"{name}: input {i} must be dense")
+    if function.n_out() < 1:
+        raise ValueError(f"{name} must have at least one output")
+    if scalar and function.numel_out(0) != 1:
+        raise ValueError(f"{name} must return a scalar, got {function.numel_out(0)} elements")
+
+
+class Problem:
+    """A residual F(u, p[, theta]) = 0 for continuation in the scalar parameter p.
+
+    Parameters
+    ----------
+    residual : casadi.Function
+        Inputs ``(u, p)`` or ``(u, p, theta)`` (dense; u with n elements, p scalar, theta a
+        vector of fixed numeric parameters), first output F with n elements.
+    monitors : mapping str -> casadi.Function or callable, optional
+        Scalar quantities recorded at every point.  CasADi functions (inputs as the
+        residual, with or without theta) are differentiable and can be used for targets and
+        monitor folds; plain callables ``f(u, p) -> float`` are only recorded.
+    events : mapping str -> casadi.Function, optional
+        Scalar functions g(u, p[, theta]) whose zeros along the branch are located exactly.
+    theta : array, optional
+        Default value of theta (required at run time if the residual takes theta).
+    name : str
+        Label used in messages.
+
+    Raises
+    ------
+    ValueError
+        On inconsistent sizes, non-CasADi residual or events, or reserved names.
+
+    Notes
+    -----
+    All derived CasADi functions are built once here; pass a new ``Problem`` (for example
+    from an adaptation hook) when the discretisation changes.
+    """
+
+    def __init__(self, residual: ca.Function, monitors: Optional[Mapping[str, MonitorLike]] = None,
+                 events: Optional[Mapping[str, ca.Function]] = None, theta=None, name: str = "problem"):
+        if not isinstance(residual, ca.Function):
+            raise ValueError(f"residual must be a casadi.Function, got {type(residual).__name__}")
+        self.name = str(name)
+        self.n = int(residual.numel_in(0))
+        if self.n < 1:
+            raise ValueError("residual: input u must have at least one element")
+        self.has_theta = residual.n_in() == 3
+        self.n_theta = int(residual.numel_in(2)) if self.has_theta else 0
+        _check_function("residual", residual, self.n, self.n_theta if self.has_theta else None, scalar=False)
+        if residual.numel_out(0) != self.n:
+            raise ValueError(
+                f"residual output F must have n={self.n} elements (square system), got {residual.numel_out(0)}")
+        self.residual_function = residual
+        self.theta = None if theta is None else self.check_theta(theta)
+
+        monitors = dict(monitors or {})
+        events = dict(events or {})
+        for kind, mapping in (("monitor", monitors), ("event", events)):
+            for key in mapping:
+                if not isinstance(key, str) or not key:
+                    raise ValueError(f"{kind} names must be non-empty strings, got {key!r}")
+                if key in RESERVED_NAMES:
+                    raise ValueError(f"{kind} name {key!r} is reserved (reserved: {sorted(RESERVED_NAMES)})")
+        theta_size = self.n_theta if self.has_theta else None
+        self.differentiable_monitors: Dict[str, ca.Function] = {}
+        self.recorded_monitors: Dict[str, Callable] = {}
+        for key, monitor in monitors.items():
+            if isinstance(monitor, ca.Function):
+                _check_function(f"monitor {key!r}", monitor, self.n, theta_size, scalar=True)
+                self.differentiable_monitors[key] = monitor
+            elif callable(monitor):
+                self.recorded_monitors[key] = monitor
+            else:
+                raise ValueError(f"monitor {key!r} must be a casadi.Function or a callable")
+        for key, event in events.items():
+            if not isinstance(event, ca.Function):
+                raise ValueError(f"event {key!r} must be a casadi.Function g(u, p[, theta])")
+            _check_function(f"event {key!r}", event, self.n, theta_size, scalar=True)
+        self.events: Dict[str, ca.Function] = events
+        self.monitor_names = tuple(monitors)
+        self.event_names = tuple(events)
+        #: order of the differentiable scalars (monitors then events) in scalar_values_and_gradients
+        self.scalar_names = tuple(("monitor", k) for k in self.differentiable_monitors) + tuple(
+            ("event", k) for k in self.events)
+        self._build()
+
+    # ------------------------------------------------------------------ construction
+    def _symbols(self, symbol_type):
+        u = symbol_type.sym("u", self.n)
+        p = symbol_type.sym("p")
+        theta = symbol_type.sym("theta", self.n_theta)
+        return u, p, theta
+
+    def _apply(self, function: ca.Function, u, p, theta):
+        arguments = [u, p, theta] if function.n_in() == 3 else [u, p]
+        shape = function.size_in(0)
+        arguments[0] = ca.reshape(u, shape[0], shape[1])
+        return ca.densify(ca.vec(function.call(arguments)[0]))
+
+    def _build(self) -> None:
+        try:
+            self._build_with(ca.SX)
+        except Exception:  # residual not expandable to SX: use MX graphs
+            self._build_with(ca.MX)
+
+    def _build_with(self, symbol_type) -> None:
+        u, p, theta = self._symbols(symbol_type)
+        inputs = [u, p, theta] if self.has_theta else [u, p]
+        F = self._apply(self.residual_function, u, p, theta)
+        J = ca.jacobian(F, u)
+        sparsity = J.sparsity()
+        self.jacobian_pattern = (np.array(sparsity.row(), dtype=np.int32),
+                                 np.array(sparsity.colind(), dtype=np.int64))
+        self.nnz = int(sparsity.nnz())
+        F_p = ca.densify(ca.jacobian(F, p))
+        self._linearize = _BufferedFunction(ca.Function("linearize", inputs, [F, J.nz[:], F_p]))
+        self._residual = _BufferedFunction(ca.Function("residual", inputs, [F]))
+
+        # functions of x = (u, p)
+        x = symbol_type.sym("x", self.n + 1)
+        ux, px = x[:self.n], x[self.n]
+        x_inputs = [x, theta] if self.has_theta else [x]
+        Fx = self._apply(self.residual_function, ux, px, theta)
+        w = symbol_type.sym("w", self.n)
+        v = symbol_type.sym("v", self.n + 1)
+        wFxv = ca.dot(w, ca.jtimes(Fx, x, v))
+        self._second_derivative = _BufferedFunction(
+            ca.Function("second_derivative", x_inputs + [w, v], [ca.densify(ca.gradient(wFxv, x))]))
+
+        self._scalar_expressions = {}
+        for kind, key in self.scalar_names:
+            function = self.differentiable_monitors[key] if kind == "monitor" else self.events[key]
+            self._scalar_expressions[(kind, key)] = self._apply(function, ux, px, theta)
+        if self.scalar_names:
+            values = ca.vertcat(*[self._scalar_expressions[k] for k in self.scalar_names])
+            gradients = ca.densify(ca.jacobian(values, x).T)
+            self._scalars = _BufferedFunction(ca.Function("scalars", x_inputs, [values, gradients]))
+        else:
+            self._scalars = None
+        self._x_symbols = (x, theta, v, x_inputs)
+        self._hessian_vector = {}
+        self._assemblers = {}
+
+    # ------------------------------------------------------------------ validation
+    def check_theta(self, theta) -> np.ndarray:
+        """Return theta as a float array of the right size, or raise ValueError."""
+        if not self.has_theta:
+            if theta is not None and np.size(theta) != 0:
+                raise ValueError(f"{self.name}: the residual takes no theta, got {np.size(theta)} values")
+            return np.zeros(0)
+        if theta is None:
+            if getattr(self, "theta", None) is None:
+                raise ValueError(f"{self.name}: theta ({self.n_theta} values) is required")
+            return self.theta
+        theta = np.asarray(theta, dtype=float).ravel()
+        if theta.size != self.n_theta:
+            raise ValueError(f"{self.name}: theta must have {self.n_theta} elements, got {theta.size}")
+        if not np.all(np.isfinite(theta)):
+            raise ValueError(f"{self.name}: theta must be finite")
+        return theta
+
+    def check_u(self, u, label: str = "u0") -> np.ndarray:
+        """Return u as a float array of length n, or raise ValueError."""
+        u = np.asarray(u, dtype=float).ravel()
+        if u.size != self.n:
+            raise ValueError(f"{label} must have n={self.n} elements for {self.name}, got {u.size}")
+        if not np.all(np.isfinite(u)):
+            raise ValueError(f"{label} must be finite")
+        return u
+
+    # ------------------------------------------------------------------ evaluation
+    def _arguments(self, theta):
+        return (theta,) if self.has_theta else ()
+
+    def residual(self, u, p, theta=None) -> np.ndarray:
+        """F(u, p; theta) as an array of length n."""
+        theta = self.check_theta(theta)
+        return self._residual(u, p, *self._arguments(theta))[0]
+
+    def linearize(self, u, p, theta) -> Linearization:
+        """F, nonzeros of J_u and F_p at (u, p) in one CasADi call (theta already checked)."""
+        F, J, F_p = self._linearize(u, p, *self._arguments(theta))
+        return Linearization(F, J, F_p)
+
+    def jacobian_matrix(self, jacobian_values: np.ndarray) -> sparse.csc_matrix:
+        """J_u as a CSC matrix with the fixed pattern from its nonzeros."""
+        rows, colind = self.jacobian_pattern
+        return sparse.csc_matrix((jacobian_values, rows, colind), shape=(self.n, self.n))
+
+    def jacobian(self, u, p, theta=None) -> sparse.csc_matrix:
+        """J_u(u, p; theta) as a scipy.sparse.csc_matrix (fixed sparsity pattern)."""
+        theta = self.check_theta(theta)
+        return self.jacobian_matrix(self.linearize(u, p, theta).jacobian_values)
+
+    def scalar_values_and_gradients(self, u, p, theta):
+        """Values (k,) and gradients w.r.t. x = (u, p) (k, n + 1) of the differentiable scalars.
+
+        The order is :attr:`scalar_names` (differentiable monitors, then events).
+        """
+        if self._scalars is None:
+            return np.zeros(0), np.zeros((0, self.n + 1))
+        values, gradients = self._scalars(np.append(u, p), *self._arguments(theta))
+        return values, gradients.reshape(len(self.scalar_names), self.n + 1)
+
+    def scalar_index(self, kind: str, key: str) -> int:
+        """Position of monitor/event ``key`` in :meth:`scalar_values_and_gradients`."""
+        return self.scalar_names.index((kind, key))
+
+    def monitor_values(self, u, p, theta, scalar_values=None) -> Dict[str, float]:
+        """All monitors at (u, p): differentiable ones (optionally from precomputed values) and
+        plain callables."""
+        if scalar_values is None:
+            scalar_values, _ = self.scalar_values_and_gradients(u, p, theta)
+        values = {}
+        for key in self.monitor_names:
+            if key in self.differentiable_monitors:
+                values[key] = float(scalar_values[self.scalar_index("monitor", key)])
+            else:
+                values[key] = float(self.recorded_monitors[key](u, p))
+        return values
+
+    def second_derivative(self, u, p, theta, w, v) -> np.ndarray:
+        """grad_x (w^T F_x(x) v) with x = (u, p): w of length n, v of length n + 1."""
+        return self._second_derivative(np.append(u, p), *self._arguments(theta), w, v)[0]
+
+    def monitor_hessian_vector(self, key: str, u, p, theta, v) -> np.ndarray:
+        """Hessian of monitor ``key`` w.r.t. x = (u, p) times v (built on first use)."""
+        if key not in self._hessian_vector:
+            x, _, v_symbol, x_inputs = self._x_symbols
+            m = self._scalar_expressions[("monitor", key)]
+            hv = ca.densify(ca.jtimes(ca.gradient(m, x), x, v_symbol))
+            self._hessian_vector[key] = _BufferedFunction(
+                ca.Function(f"hessian_vector_{key}", x_inputs + [v_symbol], [hv]))
+        return self._hessian_vector[key](np.append(u, p), *self._arguments(theta), v)[0]
+
+    def bordered_assembler(self, k: int) -> BorderedAssembler:
+        """Cached assembler of ``[[J_u, C], [R, D]]`` with k border rows/columns."""
+        if k not in self._assemblers:
+            rows, colind = self.jacobian_pattern
+            self._assemblers[k] = BorderedAssembler(self.n, rows, colind, k)
+        return self._assemblers[k]
+
+    def __repr__(self) -> str:
+        return (f"Problem(name={self.name!r}, n={self.n}, nnz(J_u)={self.nnz}, n_theta={self.n_theta}, "
+                f"monitors={list(self.monitor_names)}, events={list(self.event_names)})")

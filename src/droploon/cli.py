@@ -1,0 +1,91 @@
+"""The ``droploon`` command line."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+MODELS = ("neo-hooke", "gibbs", "hooke", "nonlinear-hooke", "compressible-neo-hooke")
+
+
+def _positive(text: str) -> float:
+    value = float(text)
+    if not np.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a number > 0, got {text!r}")
+    return value
+
+
+def _ratio(text: str) -> float:
+    value = float(text)
+    if not (0.0 < value < 1.0):
+        raise argparse.ArgumentTypeError(f"Rn/R0 must lie in (0, 1), got {text!r}")
+    return value
+
+
+def add_scene_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--model", choices=MODELS, default="neo-hooke", help="constitutive law of the interface (default: neo-hooke)")
+    parser.add_argument("--alpha", type=_positive, default=10.0, help="elastocapillary number K/gamma0 (default: 10)")
+    parser.add_argument("--rho", type=_ratio, default=0.5, help="capillary ratio Rn/R0 in (0, 1) (default: 0.5)")
+    parser.add_argument("--shear-to-lame", type=float, default=0.1, help="G/Lambda of the compressible neo-Hooke skin (default: 0.1)")
+    parser.add_argument("--poisson", type=float, default=0.5, help="2D Poisson ratio of the nonlinear Hooke skin (default: 0.5)")
+
+
+def make_scene(args):
+    import shells
+
+    extra = {}
+    if args.model == "compressible-neo-hooke":
+        extra["shear_to_lame"] = args.shear_to_lame
+    if args.model == "nonlinear-hooke":
+        extra["poisson"] = args.poisson
+    return shells.Scene(shells.law_from_name(args.model, args.alpha, **extra), capillary_ratio=args.rho)
+
+
+def cmd_solve(args) -> int:
+    import shells
+
+    scene = make_scene(args)
+    control = {k: getattr(args, k) for k in ("area_stretch", "volume_stretch", "pressure") if getattr(args, k) is not None}
+    if not control:
+        control = {"area_stretch": 2.0}
+    sol = shells.solve(scene, discretisation=shells.Discretisation(args.intervals, args.degree), **control)
+    print(sol.summary())
+    print(f"estimated error in DeltaP_hat: {sol.error_estimate:.2e}")
+    if args.out:
+        sol.profile.to_netcdf(args.out)
+        print(f"profile written to {args.out}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from droploon import __version__
+
+    parser = argparse.ArgumentParser(prog="droploon", description="Pressure-deformation relations of droploons on capillaries.")
+    parser.add_argument("--version", action="version", version=f"droploon {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("solve", help="one equilibrium at a prescribed area stretch, volume stretch or pressure")
+    add_scene_arguments(p)
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--area-stretch", type=_positive, help="A/A0 (default: 2 if no control is given)")
+    group.add_argument("--volume-stretch", type=_positive, help="V/V0")
+    group.add_argument("--pressure", type=float, help="DeltaP_hat = DeltaP R0 / (2 gamma0)")
+    p.add_argument("--intervals", type=int, default=16, help="mesh intervals (default: 16)")
+    p.add_argument("--degree", type=int, default=4, help="collocation degree (default: 4)")
+    p.add_argument("--out", help="write the profile (xarray/netCDF) to this file")
+    p.set_defaults(func=cmd_solve)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (ValueError, RuntimeError) as exc:
+        print(f"droploon: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

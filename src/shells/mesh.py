@@ -1,0 +1,129 @@
+"""Meshes on the normalised undeformed arclength t = s0 / L0 in [0, 1] and the discretisation settings.
+
+A mesh is an increasing array of N + 1 nodes from 0 (apex) to 1 (rim).  Its node positions
+are *numeric inputs* of the compiled CasADi functions, so a mesh with the same number of
+intervals can be moved (graded, adapted) without rebuilding anything.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Union
+
+import numpy as np
+
+from .scheme import SCHEMES
+
+__all__ = ["Discretisation", "uniform_mesh", "graded_mesh", "equidistribute", "rim_layer_width"]
+
+
+def uniform_mesh(intervals: int) -> np.ndarray:
+    """N + 1 equally spaced nodes on [0, 1]."""
+    return np.linspace(0.0, 1.0, int(intervals) + 1)
+
+
+def rim_layer_width(rho: float, length: float) -> float:
+    """Width of the anisotropy boundary layer at the rim in normalised arclength t.
+
+    The paper finds s0* <= Rn/2 (Eq. decaylength); the layer is resolved if the mesh is
+    fine over a few s0*.  Returned as a fraction of L0.
+    """
+    return min(0.5, 0.5 * rho / length)
+
+
+def equidistribute(density, intervals: int, samples: int = 4001) -> np.ndarray:
+    """Nodes that equidistribute a positive ``density(t)`` on [0, 1] (N + 1 nodes).
+
+    Parameters
+    ----------
+    density : callable or (t, values) tuple
+        Mesh density; the interval lengths are inversely proportional to it.
+    intervals : int
+        Number of intervals N.
+    """
+    if callable(density):
+        t = np.linspace(0.0, 1.0, samples)
+        m = np.asarray(density(t), dtype=float)
+    else:
+        t, m = (np.asarray(a, dtype=float) for a in density)
+    if np.any(~np.isfinite(m)) or np.any(m <= 0):
+        raise ValueError("mesh density must be finite and positive")
+    cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (m[1:] + m[:-1]) * np.diff(t))])
+    targets = np.linspace(0.0, cumulative[-1], int(intervals) + 1)
+    nodes = np.interp(targets, cumulative, t)
+    nodes[0], nodes[-1] = 0.0, 1.0
+    return nodes
+
+
+def graded_mesh(intervals: int, rho: float, length: float, rim_fraction: float = 0.5) -> np.ndarray:
+    """A mesh graded towards the rim so that the boundary layer of width ~rho/2 is resolved.
+
+    About ``rim_fraction`` of the intervals go to the layer region, where the spacing decreases
+    geometrically (exponential density) toward the rim; the rest is uniform.
+    """
+    w = rim_layer_width(rho, length)
+    # density: uniform background plus an exponential cluster at t = 1 of width w; the
+    # cluster weight is chosen so that it holds ~rim_fraction of the nodes.
+    background = 1.0
+    cluster_mass = rim_fraction / (1.0 - rim_fraction) * background
+    amplitude = cluster_mass / (w * (1.0 - np.exp(-1.0 / w)))
+    return equidistribute(lambda t: background + amplitude * np.exp(-(1.0 - t) / w), intervals)
+
+
+MeshSpec = Union[str, np.ndarray]
+
+
+@dataclass(frozen=True)
+class Discretisation:
+    """How the shape equations are discretised.
+
+    Attributes
+    ----------
+    intervals : int
+        Number of mesh intervals N (>= 2).
+    degree : int
+        Collocation degree d (points per interval).
+    scheme : str
+        ``'legendre'`` or ``'radau'``.
+    mesh : str or array
+        ``'graded'`` (refined at the rim, default), ``'uniform'``, or N + 1 nodes on [0, 1].
+    """
+
+    intervals: int = 16
+    degree: int = 4
+    scheme: str = "legendre"
+    mesh: MeshSpec = "graded"
+
+    def __post_init__(self):
+        if not (isinstance(self.intervals, (int, np.integer)) and self.intervals >= 2):
+            raise ValueError(f"intervals must be an integer >= 2, got {self.intervals!r}")
+        if self.scheme not in SCHEMES:
+            raise ValueError(f"scheme must be one of {SCHEMES}, got {self.scheme!r}")
+        if not isinstance(self.mesh, str):
+            nodes = np.asarray(self.mesh, dtype=float)
+            if nodes.shape != (self.intervals + 1,):
+                raise ValueError(f"mesh must have intervals + 1 = {self.intervals + 1} nodes, got shape {nodes.shape}")
+            if abs(nodes[0]) > 1e-14 or abs(nodes[-1] - 1.0) > 1e-14 or np.any(np.diff(nodes) <= 0):
+                raise ValueError("mesh nodes must increase strictly from 0 to 1")
+            object.__setattr__(self, "mesh", nodes)
+        elif self.mesh not in ("graded", "uniform"):
+            raise ValueError(f"mesh must be 'graded', 'uniform' or an array of nodes, got {self.mesh!r}")
+
+    def nodes(self, rho: float, length: float) -> np.ndarray:
+        """Mesh nodes on [0, 1] for capillary ratio rho and meridian length L0."""
+        if isinstance(self.mesh, np.ndarray):
+            return self.mesh.copy()
+        if self.mesh == "uniform":
+            return uniform_mesh(self.intervals)
+        return graded_mesh(self.intervals, rho, length)
+
+    def with_mesh(self, nodes) -> "Discretisation":
+        nodes = np.asarray(nodes, dtype=float)
+        return Discretisation(len(nodes) - 1, self.degree, self.scheme, nodes)
+
+    def attrs(self) -> dict:
+        return {
+            "intervals": int(self.intervals),
+            "degree": int(self.degree),
+            "scheme": self.scheme,
+            "mesh": self.mesh if isinstance(self.mesh, str) else "explicit",
+        }

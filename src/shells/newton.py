@@ -1,0 +1,123 @@
+"""Damped Newton iteration on the sparse collocation system.
+
+The residual and its sparse Jacobian come from one CasADi call; the Jacobian is factorised
+by SuperLU (``scipy.sparse.linalg.splu``) with its sparsity pattern fixed once per compiled
+BVP.  Damping follows the affine-invariant natural monotonicity test of Deuflhard (the
+simplified Newton correction with the old factorisation must shrink), as in scipy's
+``solve_bvp``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sps
+import scipy.sparse.linalg as spla
+
+__all__ = ["NewtonResult", "SparseEvaluator", "newton"]
+
+
+class SparseEvaluator:
+    """Evaluate (F, J) of a CasADi function (w, theta) -> (F, J) as NumPy / SciPy CSC.
+
+    Uses CasADi's zero-copy buffer interface (no DM conversions); the CSC index arrays are
+    computed once.  Not re-entrant: one evaluator per thread.
+    """
+
+    def __init__(self, function, pattern, size: int, theta_size: int):
+        self.function = function
+        self.row, self.colind = pattern
+        self.size = size
+        self._w = np.zeros(size)
+        self._theta = np.zeros(theta_size)
+        self._f = np.zeros(size)
+        self._jac = np.zeros(len(self.row))
+        self._buffer, self._trigger = function.buffer()
+        self._buffer.set_arg(0, memoryview(self._w))
+        self._buffer.set_arg(1, memoryview(self._theta))
+        self._buffer.set_res(0, memoryview(self._f))
+        self._buffer.set_res(1, memoryview(self._jac))
+
+    def __call__(self, w, theta):
+        self._w[:] = w
+        self._theta[:] = theta
+        self._trigger()
+        j = sps.csc_matrix((self._jac.copy(), self.row, self.colind), shape=(self.size, self.size))
+        return self._f.copy(), j
+
+
+@dataclass
+class NewtonResult:
+    w: np.ndarray
+    converged: bool
+    iterations: int
+    residual_norm: float
+    step_norm: float
+    message: str
+    lu: object = None
+
+
+def _factor(j):
+    try:
+        return spla.splu(j, permc_spec="NATURAL")  # the unknowns are already in banded order
+    except RuntimeError as exc:  # "Factor is exactly singular"
+        return exc
+
+
+def newton(evaluate, w0, theta, *, tol=1e-11, max_iter=30, min_damping=1.0 / 64, scale=None) -> NewtonResult:
+    """Solve F(w, theta) = 0 by damped Newton.
+
+    Parameters
+    ----------
+    evaluate : callable (w, theta) -> (F, J)
+        Residual (n,) and sparse Jacobian (n, n).
+    w0 : ndarray (n,)
+        Starting point.
+    tol : float
+        Convergence when the max-norm of the (scaled) Newton step and of the residual are
+        both below ``tol``.
+    scale : ndarray (n,), optional
+        Typical magnitudes of the unknowns for the step norm (default: 1 + |w0|).
+
+    Returns
+    -------
+    NewtonResult
+        ``converged`` is False with a message naming the failure (singular Jacobian,
+        non-finite residual, damping below ``min_damping``, iteration limit).
+    """
+    w = np.array(w0, dtype=float)
+    scale = 1.0 + np.abs(w) if scale is None else np.asarray(scale, dtype=float)
+    f, j = evaluate(w, theta)
+    if not np.all(np.isfinite(f)):
+        return NewtonResult(w, False, 0, np.inf, np.inf, "residual is not finite at the starting point")
+    step_norm = np.inf
+    lu = None
+    for it in range(1, max_iter + 1):
+        lu = _factor(j)
+        if isinstance(lu, Exception):
+            return NewtonResult(w, False, it, float(np.max(np.abs(f))), step_norm, f"singular Jacobian ({lu})")
+        dx = lu.solve(-f)
+        step_norm = float(np.max(np.abs(dx) / scale))
+        if not np.isfinite(step_norm):
+            return NewtonResult(w, False, it, float(np.max(np.abs(f))), step_norm, "Newton step is not finite")
+        damping = 1.0
+        while True:
+            w_trial = w + damping * dx
+            f_trial, j_trial = evaluate(w_trial, theta)
+            if np.all(np.isfinite(f_trial)):
+                if damping == 1.0 and step_norm < 1e-3:
+                    break  # quadratic regime: accept the full step
+                simplified = lu.solve(-f_trial)
+                if np.all(np.isfinite(simplified)) and np.max(np.abs(simplified) / scale) <= (1.0 - damping / 4.0) * step_norm:
+                    break
+            damping *= 0.5
+            if damping < min_damping:
+                return NewtonResult(
+                    w, False, it, float(np.max(np.abs(f))), step_norm,
+                    f"damping fell below {min_damping} (no descent from this starting point)",
+                )
+        w, f, j = w_trial, f_trial, j_trial
+        residual_norm = float(np.max(np.abs(f)))
+        if damping * step_norm <= tol and residual_norm <= 1e3 * tol:
+            return NewtonResult(w, True, it, residual_norm, damping * step_norm, "converged", lu)
+    return NewtonResult(w, False, max_iter, float(np.max(np.abs(f))), step_norm, f"no convergence in {max_iter} iterations")

@@ -1,0 +1,87 @@
+"""Orthogonal-collocation schemes: nodes, derivative, end-point and quadrature weights.
+
+On an interval of unit length a state is the polynomial of degree ``d`` through the start
+value (tau = 0) and the values at the ``d`` collocation points tau_1..tau_d (Gauss-Legendre
+or Radau IIA).  The coefficients come from ``casadi.collocation_points`` and
+``casadi.collocation_coeff``.  Gauss-Legendre collocation of degree d has order 2d at the
+mesh points (superconvergence), Radau order 2d - 1; the stage values have order d + 1.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["CollocationScheme", "SCHEMES"]
+
+SCHEMES = ("legendre", "radau")
+
+
+@dataclass(frozen=True)
+class CollocationScheme:
+    """Collocation on the unit interval.
+
+    Attributes
+    ----------
+    degree : int
+        Number of collocation points d (polynomial degree of the states), 1 <= d <= 9.
+    kind : str
+        ``'legendre'`` (Gauss-Legendre, order 2d) or ``'radau'`` (Radau IIA, order 2d - 1).
+    """
+
+    degree: int = 4
+    kind: str = "legendre"
+    tau: np.ndarray = field(init=False, repr=False, compare=False)
+    derivative: np.ndarray = field(init=False, repr=False, compare=False)
+    end: np.ndarray = field(init=False, repr=False, compare=False)
+    weights: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        if not (isinstance(self.degree, (int, np.integer)) and 1 <= int(self.degree) <= 9):
+            raise ValueError(f"collocation degree must be an integer in [1, 9], got {self.degree!r}")
+        if self.kind not in SCHEMES:
+            raise ValueError(f"collocation scheme must be one of {SCHEMES}, got {self.kind!r}")
+        tau = np.array(ca.collocation_points(int(self.degree), self.kind), dtype=float)
+        c, d, b = ca.collocation_coeff(list(tau))
+        object.__setattr__(self, "tau", tau)
+        # dPi/dt at tau_j = sum_l Z_l C[l, j] (unit interval); Z = [X_0, X_1..X_d]
+        object.__setattr__(self, "derivative", np.array(c, dtype=float))
+        object.__setattr__(self, "end", np.array(d, dtype=float).ravel())
+        object.__setattr__(self, "weights", np.array(b, dtype=float).ravel())
+
+    @property
+    def order(self) -> int:
+        """Nominal order of convergence of the mesh values and global unknowns."""
+        return 2 * self.degree if self.kind == "legendre" else 2 * self.degree - 1
+
+    @property
+    def nodes(self) -> np.ndarray:
+        """Interpolation nodes [0, tau_1, ..., tau_d], shape (d + 1,)."""
+        return np.concatenate([[0.0], self.tau])
+
+    def interpolation_matrix(self, x) -> np.ndarray:
+        """Lagrange basis on :attr:`nodes` evaluated at points ``x`` in [0, 1], shape (len(x), d + 1)."""
+        return _lagrange_matrix(tuple(self.nodes), np.atleast_1d(np.asarray(x, dtype=float)))
+
+    def stage_interpolation_matrix(self, x) -> np.ndarray:
+        """Lagrange basis on the collocation points tau_1..tau_d (for algebraic unknowns), shape (len(x), d)."""
+        return _lagrange_matrix(tuple(self.tau), np.atleast_1d(np.asarray(x, dtype=float)))
+
+
+def _lagrange_matrix(nodes: tuple, x: np.ndarray) -> np.ndarray:
+    nodes = np.asarray(nodes)
+    n = len(nodes)
+    out = np.ones((len(x), n))
+    for j in range(n):  # loop over the d + 1 basis functions, not over mesh points
+        for m in range(n):
+            if m != j:
+                out[:, j] *= (x - nodes[m]) / (nodes[j] - nodes[m])
+    return out
+
+
+@lru_cache(maxsize=None)
+def scheme(degree: int, kind: str) -> CollocationScheme:
+    """Cached :class:`CollocationScheme`."""
+    return CollocationScheme(int(degree), kind)

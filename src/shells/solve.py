@@ -1,0 +1,365 @@
+"""One equilibrium of a droploon: ``shells.solve(scene, area_stretch=...)``.
+
+Three lines::
+
+    scene = shells.Scene(model=shells.NeoHooke(alpha=10), capillary_ratio=0.5)
+    sol = shells.solve(scene, area_stretch=2.0)     # or volume_stretch=..., pressure=...
+    sol.pressure, sol.profile, sol.error_estimate
+"""
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .collocation import compiled_bvp
+from .guess import sector_guess, sector_radius
+from .mesh import Discretisation
+from .newton import SparseEvaluator, newton
+from .scene import Scene
+
+__all__ = ["solve", "solve_all", "Solution", "ConvergenceError", "DEFAULT_DISCRETISATION", "Discretised"]
+
+#: default discretisation: chosen from the work-precision study (docs/performance.md)
+DEFAULT_DISCRETISATION = Discretisation(intervals=16, degree=4, scheme="legendre", mesh="graded")
+
+
+class ConvergenceError(RuntimeError):
+    """The nonlinear solve did not converge; the message names the problem and the settings."""
+
+
+@dataclass
+class Discretised:
+    """A scene bound to a discretisation: the compiled BVP, its mesh and an evaluator."""
+
+    scene: Scene
+    discretisation: Discretisation
+    nodes: np.ndarray = field(default=None)
+
+    def __post_init__(self):
+        ref = self.scene.reference
+        if self.nodes is None:
+            self.nodes = self.discretisation.nodes(ref.rho, ref.length)
+        d = self.discretisation
+        self.bvp = compiled_bvp(self.scene.model, d.intervals, d.degree, d.scheme)
+        self.evaluate = SparseEvaluator(self.bvp.residual_jacobian, self.bvp.jacobian_pattern, self.bvp.size, self.bvp.theta_size)
+
+    def theta(self, control: str, target: float) -> np.ndarray:
+        return self.bvp.theta(self.nodes, self.scene.model.parameter_vector(), self.scene.capillary_ratio, control, target)
+
+    def guess(self, area_stretch: float) -> np.ndarray:
+        return sector_guess(self.bvp, self.scene.model, self.scene.capillary_ratio, self.nodes, area_stretch)
+
+    def outputs(self, w: np.ndarray, theta: np.ndarray) -> dict:
+        values = np.asarray(self.bvp.outputs(w, theta), dtype=float).ravel()
+        return dict(zip(("area_stretch", "volume_stretch", "pressure", "apex_stress", "first_integral_error"), values))
+
+    def refined(self) -> "Discretised":
+        """The same scene with every mesh interval split in two."""
+        mid = 0.5 * (self.nodes[1:] + self.nodes[:-1])
+        nodes = np.sort(np.concatenate([self.nodes, mid]))
+        return Discretised(self.scene, self.discretisation.with_mesh(nodes), nodes)
+
+    def prolongate(self, w: np.ndarray, fine: "Discretised") -> np.ndarray:
+        """Evaluate the collocation polynomials of ``w`` at the unknowns of another mesh."""
+        from .interpolate import prolongate
+
+        return prolongate(self, w, fine)
+
+
+@dataclass
+class Solution:
+    """An equilibrium of the discretised shape equations.
+
+    Attributes
+    ----------
+    pressure : float
+        Normalised pressure DeltaP_hat = DeltaP R0 / (2 gamma0).
+    area_stretch, volume_stretch : float
+        lambda_A = A/A0 and V/V0.
+    apex_stress : float
+        Meridional tension at the apex (units gamma0).
+    converged : bool
+        Newton converged to the tolerance; ``message`` says why not.
+    """
+
+    discretised: Discretised
+    w: np.ndarray
+    theta: np.ndarray
+    control: str
+    target: float
+    converged: bool
+    iterations: int
+    message: str
+    alternatives: list = field(default_factory=list)
+    _outputs: dict = field(default=None, repr=False)
+    _error: float = field(default=None, repr=False)
+    _profile: object = field(default=None, repr=False)
+
+    def __post_init__(self):
+        self._outputs = self.discretised.outputs(self.w, self.theta)
+
+    # ------------------------------------------------------------------ scalars
+    @property
+    def scene(self) -> Scene:
+        return self.discretised.scene
+
+    @property
+    def pressure(self) -> float:
+        return self._outputs["pressure"]
+
+    @property
+    def area_stretch(self) -> float:
+        return self._outputs["area_stretch"]
+
+    @property
+    def volume_stretch(self) -> float:
+        return self._outputs["volume_stretch"]
+
+    @property
+    def apex_stress(self) -> float:
+        return self._outputs["apex_stress"]
+
+    @property
+    def first_integral_error(self) -> float:
+        """max |sigma_s sin psi - DeltaP_hat r| over the collocation points (exactly 0 for the exact solution)."""
+        return self._outputs["first_integral_error"]
+
+    @property
+    def error_estimate(self) -> float:
+        """A posteriori estimate of the absolute error in :attr:`pressure`.
+
+        The equilibrium is re-solved on the mesh with every interval split in two, starting
+        from the interpolated solution; the estimate is |DeltaP_hat(N) - DeltaP_hat(2N)|.
+        Since the scheme has order p = 2d (Gauss-Legendre), this over-estimates the true
+        error by the factor 1 / (1 - 2^-p) in the asymptotic regime.  Computed on first
+        access and cached.
+        """
+        if self._error is None:
+            self._error = estimate_pressure_error(self)
+        return self._error
+
+    @property
+    def profile(self):
+        """xarray.Dataset over s0 (see :func:`shells.profile.profile_dataset`)."""
+        if self._profile is None:
+            from .profile import profile_dataset
+
+            self._profile = profile_dataset(self)
+        return self._profile
+
+    def summary(self) -> str:
+        return (
+            f"{self.scene.model.name} alpha={self.scene.model.alpha:g} rho={self.scene.capillary_ratio:g}: "
+            f"lambda_A={self.area_stretch:.10g} V/V0={self.volume_stretch:.10g} DeltaP_hat={self.pressure:.12g} "
+            f"({self.message}, {self.iterations} Newton iterations)"
+        )
+
+
+# ---------------------------------------------------------------------- solving
+def _check_control(area_stretch, volume_stretch, pressure):
+    given = {k: v for k, v in (("area_stretch", area_stretch), ("volume_stretch", volume_stretch), ("pressure", pressure)) if v is not None}
+    if len(given) != 1:
+        raise ValueError("give exactly one of area_stretch=, volume_stretch= or pressure=")
+    (control, target), = given.items()
+    target = float(target)
+    if not np.isfinite(target):
+        raise ValueError(f"{control} must be finite, got {target!r}")
+    return control, target
+
+
+def _check_area_stretch(scene: Scene, area_stretch: float):
+    flat = scene.reference.flat_area_stretch
+    if area_stretch <= 0:
+        raise ValueError(f"area_stretch must be > 0, got {area_stretch!r}")
+    if area_stretch <= flat:
+        raise ValueError(
+            f"impossible area_stretch {area_stretch!r}: a surface spanning a capillary of ratio "
+            f"{scene.capillary_ratio} has at least the flat-disc area, lambda_A > {flat:.6g}"
+        )
+
+
+def _newton(discretised: Discretised, w0, theta, tol, max_iter):
+    return newton(discretised.evaluate, w0, theta, tol=tol, max_iter=max_iter)
+
+
+def solve_discretised(discretised: Discretised, control: str, target: float, w0, *, tol=1e-11, max_iter=40) -> Solution:
+    """Newton from ``w0`` for one control value; returns a Solution (possibly not converged)."""
+    theta = discretised.theta(control, target)
+    result = _newton(discretised, w0, theta, tol, max_iter)
+    return Solution(discretised, result.w, theta, control, target, result.converged, result.iterations, result.message)
+
+
+def _area_guess_for_volume(scene: Scene, volume_stretch: float) -> float:
+    from scipy.optimize import brentq
+
+    from .geometry import sector_volume
+
+    ref = scene.reference
+    flat = ref.flat_area_stretch
+
+    def f(log_area):
+        area = np.exp(log_area)
+        radius = float(sector_radius(ref.rho, area))
+        larger = area >= ref.hemisphere_area_stretch
+        return sector_volume(radius, ref.rho, larger) / ref.volume - volume_stretch
+
+    lo, hi = np.log(flat * (1 + 1e-9)), np.log(1e4)
+    if volume_stretch <= 0:
+        raise ValueError(f"volume_stretch must be > 0, got {volume_stretch!r}")
+    if f(hi) < 0:
+        raise ValueError(f"volume_stretch {volume_stretch!r} is beyond the supported range (lambda_A < 1e4)")
+    return float(np.exp(brentq(f, lo, hi, xtol=1e-14)))
+
+
+def _pressure_brackets(discretised: Discretised, pressure: float, area_max: float = 20.0, ratio: float = 1.04):
+    """Scan the area-controlled branch from lambda_A = 1 both ways for sign changes of DeltaP_hat - pressure.
+
+    A natural-parameter sweep with warm starts; returns a list of (w_a, lambda_a, w_b, lambda_b)
+    pairs of neighbouring equilibria that bracket the requested pressure.
+    """
+    ref = discretised.scene.reference
+    brackets = []
+    for direction in (+1, -1):
+        area, w = 1.0, discretised.guess(1.0)
+        previous = None
+        while True:
+            sol = solve_discretised(discretised, "area_stretch", area, w, tol=1e-10, max_iter=25)
+            if not sol.converged or sol.pressure <= 0 or sol.apex_stress <= 0:
+                break
+            if previous is not None and (previous[2] - pressure) * (sol.pressure - pressure) <= 0:
+                brackets.append((previous[0], previous[1], sol.w, area))
+            previous, w = (sol.w, area, sol.pressure), sol.w
+            area = area * ratio ** direction
+            if area > area_max or area <= ref.flat_area_stretch * 1.001:
+                break
+    return brackets
+
+
+def solve(
+    scene: Scene,
+    *,
+    area_stretch: float = None,
+    volume_stretch: float = None,
+    pressure: float = None,
+    discretisation: Discretisation = None,
+    tol: float = 1e-11,
+    max_iter: int = 40,
+    initial: Solution = None,
+    raise_on_failure: bool = True,
+) -> Solution:
+    """Solve the shape equations for one equilibrium.
+
+    Parameters
+    ----------
+    scene : Scene
+        Law and capillary ratio.
+    area_stretch, volume_stretch, pressure : float
+        Exactly one: lambda_A = A/A0, V/V0, or DeltaP_hat.  Under pressure control there may
+        be several equilibria (below the pressure maximum, one on each side of it): the one
+        closest to the reference state (smallest |ln lambda_A|) is returned, the others are
+        in ``sol.alternatives`` and a warning says so.
+    discretisation : Discretisation, optional
+        Mesh and collocation settings (default :data:`DEFAULT_DISCRETISATION`).
+    tol : float
+        Newton tolerance on the scaled step and the residual.
+    initial : Solution, optional
+        A nearby solution (same discretisation) to start from instead of the sector guess.
+
+    Raises
+    ------
+    ValueError
+        Bad input (impossible stretch, several controls, ...).
+    ConvergenceError
+        Newton did not converge (unless ``raise_on_failure=False``).
+    """
+    control, target = _check_control(area_stretch, volume_stretch, pressure)
+    discretised = Discretised(scene, discretisation or DEFAULT_DISCRETISATION)
+    if control == "pressure":
+        return _solve_pressure(discretised, target, tol, max_iter, initial, raise_on_failure)
+    if control == "area_stretch":
+        _check_area_stretch(scene, target)
+        guess_area = target
+    else:
+        guess_area = _area_guess_for_volume(scene, target)
+    w0 = initial.w if initial is not None else discretised.guess(guess_area)
+    sol = solve_discretised(discretised, control, target, w0, tol=tol, max_iter=max_iter)
+    return _finish(sol, raise_on_failure)
+
+
+def _compression_hint(sol: Solution) -> str:
+    """Explain a failure below the critical stretch, where no tensile equilibrium exists."""
+    if sol.control != "area_stretch":
+        return ""
+    law = sol.scene.model
+    if law.sphere_tension_from_area(sol.target) > 0:
+        return ""
+    from scipy.optimize import brentq
+
+    critical = brentq(lambda a: float(law.sphere_tension_from_area(a)), sol.target, 1.0, xtol=1e-12)
+    return (
+        f" The area stretch lies below the critical stretch (lambda_A,c ~ {critical:.6g} for the sphere), "
+        f"where DeltaP_hat = 0: the skin would be in compression and buckle, which the axisymmetric "
+        f"membrane model does not describe."
+    )
+
+
+def _finish(sol: Solution, raise_on_failure: bool) -> Solution:
+    if not sol.converged and raise_on_failure:
+        raise ConvergenceError(
+            f"no equilibrium found for {sol.control} = {sol.target:g} "
+            f"({sol.scene.model.name}, alpha = {sol.scene.model.alpha:g}, rho = {sol.scene.capillary_ratio:g}): "
+            f"{sol.message}.{_compression_hint(sol)} Approach the point by continuation "
+            f"(shells.trace) or refine the discretisation."
+        )
+    return sol
+
+
+def solve_all(scene: Scene, *, pressure: float, discretisation: Discretisation = None, tol: float = 1e-11, max_iter: int = 40) -> list:
+    """All equilibria at a prescribed pressure on the branch through the reference state, sorted by lambda_A.
+
+    The branch is swept in lambda_A from 1 (up to lambda_A = 20 and down to the critical
+    stretch); every bracketed crossing of the pressure is then solved under pressure control.
+    """
+    discretised = Discretised(scene, discretisation or DEFAULT_DISCRETISATION)
+    found = []
+    for w_a, area_a, w_b, area_b in _pressure_brackets(discretised, pressure):
+        sol = solve_discretised(discretised, "pressure", pressure, 0.5 * (w_a + w_b), tol=tol, max_iter=max_iter)
+        if sol.converged and not any(abs(sol.area_stretch - s.area_stretch) < 1e-8 for s in found):
+            found.append(sol)
+    return sorted(found, key=lambda s: s.area_stretch)
+
+
+def _solve_pressure(discretised, target, tol, max_iter, initial, raise_on_failure):
+    if initial is not None:
+        sol = solve_discretised(discretised, "pressure", target, initial.w, tol=tol, max_iter=max_iter)
+        return _finish(sol, raise_on_failure)
+    found = solve_all(discretised.scene, pressure=target, discretisation=discretised.discretisation, tol=tol, max_iter=max_iter)
+    if not found:
+        raise ConvergenceError(
+            f"no equilibrium found at pressure DeltaP_hat = {target:g} ({discretised.scene.model.name}, "
+            f"alpha = {discretised.scene.model.alpha:g}, rho = {discretised.scene.capillary_ratio:g}): the pressure "
+            f"may exceed the maximum pressure of the branch; trace the branch (shells.trace) to see its range"
+        )
+    found.sort(key=lambda s: abs(np.log(s.area_stretch)))
+    best, others = found[0], found[1:]
+    best.alternatives = others
+    if others:
+        warnings.warn(
+            f"{len(found)} equilibria at DeltaP_hat = {target:g} (lambda_A = "
+            + ", ".join(f"{s.area_stretch:.6g}" for s in sorted(found, key=lambda s: s.area_stretch))
+            + f"); returning lambda_A = {best.area_stretch:.6g}, the others are in sol.alternatives",
+            stacklevel=3,
+        )
+    return best
+
+
+def estimate_pressure_error(sol: Solution) -> float:
+    """|DeltaP_hat(N) - DeltaP_hat(2N)| with the 2N solve warm-started from the interpolated solution."""
+    fine = sol.discretised.refined()
+    w0 = sol.discretised.prolongate(sol.w, fine)
+    fine_sol = solve_discretised(fine, sol.control, sol.target, w0, tol=1e-13, max_iter=12)
+    if not fine_sol.converged:
+        return float("nan")
+    return abs(sol.pressure - fine_sol.pressure)
