@@ -324,3 +324,393 @@ class _ShapeODE:
         return evs
 
 
+# ============================================================================ multiple shooting
+class _MultipleShooter:
+    """Segments, unknown vector and residual of the multiple-shooting problem.
+
+    Unknowns x = (lambda0, DP, [lp, w, ls at nodes 1 .. M-2], [ls, w at the rim]) (the two
+    bracketed groups only for M >= 2); see the module docstring.
+    """
+
+    def __init__(self, law: Law, rho: float, rtol: float, atol: float, eps: float, segments: int):
+        self.cons = _Constitutive(law)
+        self.sector = ReferenceSector(rho)
+        self.ode = _ShapeODE(self.cons, self.sector)
+        self.events = self.ode.events()
+        self.rtol, self.atol, self.eps = float(rtol), float(atol), float(eps)
+        self.m = int(segments)
+        if self.m < 1:
+            raise ValueError(f"segments must be >= 1, got {segments!r}")
+        self.length = self.sector.length
+        self.nodes = np.linspace(0.0, self.length, self.m + 1)
+        if not (0.0 < self.eps < min(0.01, 0.1 * self.nodes[1])):
+            raise ValueError(f"apex offset must lie in (0, min(0.01, L0/(10 M))), got {eps!r}")
+        self.n = 2 if self.m == 1 else 3 * self.m - 2
+        # x-indices each segment depends on (DP = x[1] enters every segment)
+        self.deps = [[0, 1]]
+        for k in range(1, self.m - 1):
+            j = 2 + 3 * (k - 1)
+            self.deps.append([1, j, j + 1, j + 2])
+        if self.m >= 2:
+            self.deps.append([1, self.n - 2, self.n - 1])
+        self.nfev = 0
+
+    # ------------------------------------------------------------------ layout
+    def vector(self, a: float, dp: float, state_at) -> np.ndarray:
+        """Unknown vector from (lambda0, DP) and a guess state_at(s0) -> (lp, w, ls)."""
+        x = np.empty(self.n)
+        x[0], x[1] = a, dp
+        for k in range(1, self.m - 1):
+            j = 2 + 3 * (k - 1)
+            x[j:j + 3] = state_at(self.nodes[k])
+        if self.m >= 2:
+            _, w, ls = state_at(self.length)
+            x[-2], x[-1] = ls, w
+        return x
+
+    def _start(self, k: int, x):
+        """(s_start, s_end, y0, series or None) of segment k."""
+        m, nodes = self.m, self.nodes
+        if k == 0:
+            series = _ApexSeries.build(self.cons, float(x[0]), float(x[1]))
+            end = nodes[1] if m > 1 else self.length
+            return self.eps, end, series.state(self.eps), series
+        if k < m - 1:
+            j = 2 + 3 * (k - 1)
+            return nodes[k], nodes[k + 1], np.array([x[j], x[j + 1], x[j + 2], 0.0, 0.0, 0.0]), None
+        # rim segment: lp = 1 (r = rho), integrated backwards to the last interior node
+        return self.length, nodes[m - 1], np.array([1.0, x[-1], x[-2], 0.0, 0.0, 0.0]), None
+
+    def run(self, k: int, x, dense: bool = False):
+        """Integrate segment k; returns (sol, series) or (None, reason)."""
+        if not np.all(np.isfinite(x)) or x[0] <= 0.0:
+            return None, f"invalid unknowns (lambda0={x[0]!r})"
+        try:
+            t0, t1, y0, series = self._start(k, x)
+        except (FloatingPointError, ZeroDivisionError) as exc:
+            return None, str(exc)
+        try:
+            with np.errstate(all="raise"):
+                sol = solve_ivp(
+                    self.ode.rhs, (t0, t1), y0, method="DOP853", args=(float(x[1]),),
+                    rtol=self.rtol, atol=self.atol, events=self.events, dense_output=dense,
+                )
+        except (ZeroDivisionError, FloatingPointError, OverflowError, ValueError) as exc:
+            return None, f"integration of segment {k} failed: {exc}"
+        self.nfev += sol.nfev
+        if sol.status != 0:
+            return None, (f"segment {k} stopped at s0={float(sol.t[-1]):.6g} "
+                          f"(status {sol.status}: {sol.message})")
+        return sol, series
+
+    def _assemble(self, x, ends, area_stretch: float) -> np.ndarray:
+        """Residual from the end states of the segments."""
+        m, area0 = self.m, self.sector.area
+        if m == 1:
+            return np.array([ends[0][0] - 1.0, ends[0][4] / area0 - area_stretch])
+        parts = []
+        for k in range(1, m - 1):  # continuity at the anchors of the forward segments
+            j = 2 + 3 * (k - 1)
+            parts.append(ends[k - 1][:3] - x[j:j + 3])
+        parts.append(ends[m - 2][:3] - ends[m - 1][:3])  # meeting point of the rim segment
+        area = sum(ends[k][4] for k in range(m - 1)) - ends[m - 1][4]  # rim segment runs backwards
+        parts.append([area / area0 - area_stretch])
+        return np.concatenate(parts)
+
+    def evaluate(self, x, area_stretch: float, only=None, base_ends=None):
+        """Residual F(x); recompute only the segments in ``only`` (others from base_ends)."""
+        ends = list(base_ends) if base_ends is not None else [None] * self.m
+        for k in (range(self.m) if only is None else only):
+            sol, info = self.run(k, x)
+            if sol is None:
+                return None, info
+            ends[k] = sol.y[:, -1]
+        return self._assemble(x, ends, area_stretch), ends
+
+    def jacobian(self, x, area_stretch: float, f, ends, fd_step: float):
+        """Forward-difference Jacobian, recomputing only the segments that depend on x_j."""
+        jac = np.empty((self.n, self.n))
+        for j in range(self.n):
+            segs = [k for k in range(self.m) if j in self.deps[k]]
+            h = fd_step * max(1.0, abs(x[j]))
+            fp = None
+            for step in (h, -h):  # the other side if the shot fails
+                xp = x.copy()
+                xp[j] += step
+                fp, info = self.evaluate(xp, area_stretch, only=segs, base_ends=ends)
+                if fp is not None:
+                    jac[:, j] = (fp - f) / step
+                    break
+            if fp is None:
+                return None, f"Jacobian shot failed: {info}"
+        return jac, None
+
+
+# ============================================================================ Newton
+def _newton(shooter: _MultipleShooter, area_stretch: float, x0, *, maxiter: int = 40,
+            xtol: float = 1e-10, ftol: float = 1e-7, fd_step: float = 1e-7):
+    """Damped Newton on F(x) = 0 with a forward-difference Jacobian.
+
+    Converged when a full Newton step is below xtol (relative) and |F| < ftol (sanity); the
+    solution is then accurate to ~ xtol * (Jacobian error ~1e-5) plus the integration noise.
+    Returns (x, |F|_max, converged, iterations, message).
+    """
+    x = np.array(x0, dtype=float)
+    f, ends = shooter.evaluate(x, area_stretch)
+    if f is None:
+        return x, math.inf, False, 0, f"initial shot failed: {ends}"
+    for it in range(1, maxiter + 1):
+        norm_f = float(np.max(np.abs(f)))
+        jac, info = shooter.jacobian(x, area_stretch, f, ends, fd_step)
+        if jac is None:
+            return x, norm_f, False, it, info
+        try:
+            dx = np.linalg.solve(jac, -f)
+        except np.linalg.LinAlgError:
+            return x, norm_f, False, it, "singular Jacobian"
+        scale = np.maximum(1.0, np.abs(x))
+        theta, accepted, info = 1.0, False, ""
+        while theta >= 1.0 / 256.0:
+            x_new = x + theta * dx
+            f_new, ends_new = shooter.evaluate(x_new, area_stretch)
+            if f_new is not None:
+                norm_new = float(np.max(np.abs(f_new)))
+                # sufficient decrease, or a step so small that |F| is at the integration-noise
+                # floor and cannot judge it
+                tiny = np.all(np.abs(theta * dx) <= 1e3 * xtol * scale)
+                if norm_new <= (1.0 - 0.25 * theta) * norm_f or tiny:
+                    accepted = True
+                    break
+            else:
+                info = ends_new
+            theta *= 0.5
+        if not accepted:
+            return x, norm_f, False, it, f"line search failed {info}".strip()
+        x, f, ends = x_new, f_new, ends_new
+        if theta == 1.0 and np.all(np.abs(dx) <= xtol * scale):
+            # the last step is the error estimate of x; |F| is only a sanity check
+            norm_f = float(np.max(np.abs(f)))
+            if norm_f < ftol:
+                return x, norm_f, True, it, "converged"
+            return x, norm_f, False, it, f"Newton stalled with |F| = {norm_f:.3g}"
+    return x, float(np.max(np.abs(f))), False, maxiter, "maximum number of Newton iterations"
+
+
+# ============================================================================ guesses
+def _sector_shape(rho: float, area_stretch: float):
+    """Spherical sector through the rim with area lambda_A A0: (R, rim angle, larger?).
+
+    R = lambda_A (1 + c) / sqrt(2 lambda_A (1 + c) - rho^2), c = sqrt(1 - rho^2), from
+    2 pi R^2 (1 +- sqrt(1 - rho^2/R^2)) = lambda_A A0 ('+' iff R^2 <= lambda_A (1 + c)).
+    """
+    sector = ReferenceSector(rho)
+    big = area_stretch * (1.0 + sector.cos_rim)
+    if 2.0 * big - rho ** 2 <= 0.0:
+        raise ValueError(f"area_stretch {area_stretch} is below that of the flat disc "
+                         f"({sector.flat_area_stretch:.6g})")
+    radius = big / math.sqrt(2.0 * big - rho ** 2)
+    larger = radius ** 2 <= big
+    angle = math.asin(min(1.0, rho / radius))
+    return radius, (math.pi - angle if larger else angle), larger
+
+
+def sector_guess(law: Law, rho: float, area_stretch: float):
+    """Spherical-sector approximation (lambda0, DeltaP_hat, V/V0) of the equilibrium.
+
+    Sector of radius R through the rim with area lambda_A A0 (:func:`_sector_shape`), isotropic
+    tension sigma_sphere(lambda_A) (``law.sphere_tension_from_area``), DeltaP_hat = sigma / R;
+    apex stretch R Theta / L0 of the sector covered with uniform meridional stretch (Theta
+    the rim angle), close to sqrt(lambda_A).
+    """
+    from shells.geometry import sector_volume
+
+    sector = ReferenceSector(rho)
+    radius, theta_rim, larger = _sector_shape(sector.rho, area_stretch)
+    sigma = float(law.sphere_tension_from_area(area_stretch))
+    vol = float(sector_volume(radius, sector.rho, larger_than_hemisphere=larger)) / sector.volume
+    return radius * theta_rim / sector.length, sigma / radius, vol
+
+
+def _sector_state(rho: float, area_stretch: float):
+    """Guess state_at(s0) -> (lp, w, ls) of the sector with uniform meridional stretch."""
+    length = ReferenceSector(rho).length
+    radius, theta_rim, _ = _sector_shape(rho, area_stretch)
+    w = theta_rim / length  # psi = theta = w s0
+
+    def state_at(s0):
+        return radius * math.sin(w * s0) / math.sin(s0), w, radius * w
+
+    return state_at
+
+
+def _profile_state(result: "ShootingResult"):
+    """Guess state_at(s0) -> (lp, w, ls) from a previous solution."""
+    def state_at(s0):
+        p = result.profile(s0)
+        return float(p["lambda_phi"][0]), float(p["psi"][0] / s0), float(p["lambda_s"][0])
+
+    return state_at
+
+
+# ============================================================================ public API
+def shoot_equilibrium(law: Law, rho: float, area_stretch: float, *, rtol: float = 1e-12,
+                      atol: float = 1e-13, guess=None, segments: int = 8,
+                      apex_offset: float = DEFAULT_APEX_OFFSET) -> ShootingResult:
+    """Equilibrium of a droploon on a capillary at prescribed area stretch, by shooting.
+
+    Parameters
+    ----------
+    law : a local constitutive law of ``shells.laws`` (not Gibbs: TypeError).
+    rho : capillary ratio Rn/R0 in (0, 1).
+    area_stretch : lambda_A = A/A0 (above the flat-disc value).
+    rtol, atol : tolerances of the DOP853 integration (state variables are O(1)).
+    guess : optional start: a :class:`ShootingResult` at the same rho (its whole profile is
+        used), or (apex_stretch, pressure) with pressure = DeltaP_hat; default: the
+        spherical-sector approximation.
+    segments : number of shooting segments M (1 = plain shooting from the apex, as in the
+        paper; see the module docstring).
+    apex_offset : s0 at which the integration starts from the apex series.
+
+    Returns
+    -------
+    ShootingResult (``converged`` False with a ``message`` when it failed)
+    """
+    if not getattr(law, "local", True):
+        raise TypeError(
+            f"{type(law).__name__} is not a local law: its droploon is an exact spherical sector"
+        )
+    area_stretch = float(area_stretch)
+    if not (np.isfinite(area_stretch) and area_stretch > 0.0):
+        raise ValueError(f"area_stretch must be > 0, got {area_stretch!r}")
+    shooter = _MultipleShooter(law, rho, rtol, atol, apex_offset, segments)
+    rho = shooter.sector.rho
+    sector_state = _sector_state(rho, area_stretch)
+
+    # ---- initial guess, x = (lambda0, DP = 2 DeltaP_hat, node states)
+    if isinstance(guess, ShootingResult):
+        if guess.profile is None or not math.isclose(guess.capillary_ratio, rho, rel_tol=1e-14):
+            raise ValueError("a ShootingResult guess must have a profile and the same rho")
+        x0 = shooter.vector(guess.apex_stretch, 2.0 * guess.pressure, _profile_state(guess))
+    elif guess is not None:
+        x0 = shooter.vector(float(guess[0]), 2.0 * float(guess[1]), sector_state)
+    else:
+        a_g, p_g, _ = sector_guess(law, rho, area_stretch)
+        x0 = shooter.vector(a_g, 2.0 * p_g, sector_state)
+
+    x, res, ok, iters, msg = _newton(shooter, area_stretch, x0)
+    marching = 0
+    if not ok:
+        first_msg = msg
+        if float(law.sphere_tension_from_area(area_stretch)) <= 0.0:
+            # the tension-free state separates this regime from lambda_A = 1: no marching
+            msg = (f"failed: direct Newton: {first_msg}; compressive regime (sphere tension "
+                   f"<= 0 at lambda_A={area_stretch:g}), not reachable by marching")
+        else:
+            # ---- natural continuation in t = ln(lambda_A) from the exact reference state
+            t_end = math.log(area_stretch)
+            t = 0.0
+            ref = shooter.vector(1.0, 2.0, lambda s0: (1.0, 1.0, 1.0))
+            xs = [(0.0, ref)]
+            dt = math.copysign(min(0.1, abs(t_end)), t_end)
+            while abs(dt) >= 1e-4:
+                t_new = t_end if abs(t_end - t) <= abs(dt) * 1.0000001 else t + dt
+                if len(xs) >= 2:  # secant predictor
+                    (t1, x1), (t2, x2) = xs[-2], xs[-1]
+                    pred = x2 + (x2 - x1) * (t_new - t2) / (t2 - t1)
+                else:
+                    pred = xs[-1][1]
+                x, res, ok_step, iters, msg = _newton(shooter, math.exp(t_new), pred)
+                if ok_step:
+                    marching += 1
+                    t = t_new
+                    xs.append((t, x))
+                    if t == t_end:
+                        ok = True
+                        break
+                    dt = math.copysign(min(1.5 * abs(dt), 0.25), t_end)
+                else:
+                    dt *= 0.5
+            if ok:
+                msg = f"converged after {marching} marching steps in lambda_A (direct Newton: {first_msg})"
+            else:
+                x = xs[-1][1]
+                msg = (f"failed: direct Newton: {first_msg}; marching stopped at "
+                       f"lambda_A={math.exp(t):.6g}: {msg}")
+
+    # ---- final integration of every segment with dense output
+    m, nodes, length = shooter.m, shooter.nodes, shooter.length
+    sols, series = [], None
+    for k in range(m):
+        sol, extra = shooter.run(k, x, dense=True)
+        if sol is None:
+            nan = math.nan
+            return ShootingResult(0.5 * x[1], x[0], nan, nan, nan, nan, nan, shooter.nfev, False,
+                                  f"{msg}; final shot failed: {extra}", area_stretch, rho, res,
+                                  iters, marching, nan, m)
+        sols.append(sol)
+        if k == 0:
+            series = extra
+    a, dp = float(x[0]), float(x[1])
+    ends = [sol.y[:, -1] for sol in sols]
+    # z offsets: segment 0 carries the absolute z (apex series), forward segments start at 0,
+    # the rim segment starts at 0 on the rim and must meet the forward z at the last node
+    z_off = [0.0] * m
+    for k in range(1, m):
+        z_end_prev = z_off[k - 1] + ends[k - 1][3]
+        z_off[k] = z_end_prev if k < m - 1 else z_end_prev - ends[k][3]
+    if m >= 2:
+        volume = sum(e[5] for e in ends[:-1]) - ends[-1][5]
+        rim_ls, rim_w = float(x[-2]), float(x[-1])
+    else:
+        volume = ends[0][5]
+        rim_ls, rim_w = float(ends[0][2]), float(ends[0][1])
+    eps = shooter.eps
+    law_ = law
+
+    def profile(s0):
+        s0 = np.atleast_1d(np.asarray(s0, dtype=float))
+        if np.any(s0 < 0.0) or np.any(s0 > length * (1.0 + 1e-14)):
+            raise ValueError("s0 outside [0, L0]")
+        y = np.empty((6, s0.size))
+        seg = np.clip(np.searchsorted(nodes, s0, side="right") - 1, 0, m - 1)
+        inner = s0 < eps
+        for k in range(m):
+            mask = (seg == k) & ~inner
+            if np.any(mask):
+                y[:, mask] = sols[k].sol(s0[mask])
+                y[3, mask] += z_off[k]
+        if np.any(inner):
+            y[:, inner] = series.state(s0[inner])
+        lp, w, ls, z = y[0], y[1], y[2], y[3]
+        ss, sp = law_.stresses(ls, lp)
+        return {"s0": s0, "r": lp * np.sin(s0), "z": z, "psi": s0 * w, "lambda_s": ls,
+                "lambda_phi": lp, "sigma_s": np.asarray(ss, dtype=float),
+                "sigma_phi": np.asarray(sp, dtype=float)}
+
+    grid = np.unique(np.concatenate([np.linspace(eps, length, 4001), nodes[1:]]
+                                    + [sol.t for sol in sols]))
+    prof = profile(grid)
+    fi_err = float(np.max(np.abs(prof["sigma_s"] * np.sin(prof["psi"]) - 0.5 * dp * prof["r"])))
+    min_tension = float(min(prof["sigma_s"].min(), prof["sigma_phi"].min(), series.sigma0))
+    if ok and min_tension < 0.0:
+        msg += "; compressive state (min tension < 0): not unique, not a reference solution"
+    return ShootingResult(
+        pressure=0.5 * dp,
+        apex_stretch=a,
+        apex_stress=series.sigma0,
+        volume_stretch=float(volume / shooter.sector.volume),
+        rim_lambda_s=rim_ls,
+        rim_psi=float(length * rim_w),
+        first_integral_error=fi_err,
+        nfev=shooter.nfev,
+        converged=bool(ok),
+        message=msg,
+        area_stretch=area_stretch,
+        capillary_ratio=rho,
+        residual=res,
+        newton_iterations=iters,
+        marching_steps=marching,
+        min_tension=min_tension,
+        segments=m,
+        profile=profile,
+    )

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .linalg import factorize, solve
 
 __all__ = ["FoldTestFunction", "MonitorFoldTestFunction"]
 
@@ -56,12 +55,12 @@ class FoldTestFunction:
 
     def evaluate(self, problem, theta, u, p, linearization):
         n = problem.n
-        matrix = problem.bordered_assembler(1).assemble(linearization.jacobian_values, self.b, self.c, 0.0)
-        lu = factorize(matrix, self.permc_spec)
+        lu = problem.bordered_assembler(1).factorize(linearization.jacobian_values, self.b, self.c, 0.0,
+                                                     self.permc_spec)
         unit = np.zeros(n + 1)
         unit[n] = 1.0
-        direct = solve(lu, unit)
-        adjoint = solve(lu, unit, transpose=True)
+        direct = lu.solve(unit)
+        adjoint = lu.solve(unit, transpose=True)
         v, g, w = direct[:n], float(direct[n]), adjoint[:n]
         gradient = -problem.second_derivative(u, p, theta, w, np.append(v, 0.0))
         self.null_vector, self.left_null_vector = v / np.linalg.norm(v), w / np.linalg.norm(w)
@@ -103,13 +102,12 @@ class MonitorFoldTestFunction:
         column_border = np.column_stack([linearization.parameter_derivative, self.b[:n]])
         row_border = np.vstack([m_x[:n], self.c[:n]])
         corner = np.array([[m_x[n], self.b[n]], [self.c[n], 0.0]])
-        matrix = problem.bordered_assembler(2).assemble(
-            linearization.jacobian_values, column_border, row_border, corner)
-        lu = factorize(matrix, self.permc_spec)
+        lu = problem.bordered_assembler(2).factorize(
+            linearization.jacobian_values, column_border, row_border, corner, self.permc_spec)
         unit = np.zeros(n + 2)
         unit[n + 1] = 1.0
-        direct = solve(lu, unit)
-        adjoint = solve(lu, unit, transpose=True)
+        direct = lu.solve(unit)
+        adjoint = lu.solve(unit, transpose=True)
         v, g, w = direct[:n + 1], float(direct[n + 1]), adjoint[:n + 1]
         gradient = -(problem.second_derivative(u, p, theta, w[:n], v)
                      + w[n] * problem.monitor_hessian_vector(self.key, u, p, theta, v))

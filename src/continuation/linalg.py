@@ -19,6 +19,8 @@ import scipy.sparse.linalg as sparse_linalg
 __all__ = [
     "SingularMatrixError",
     "BorderedAssembler",
+    "BorderedLU",
+    "border_row_scales",
     "factorize",
     "solve",
     "permutation_parity",
@@ -111,6 +113,44 @@ def lu_determinant_sign(lu) -> int:
     return sign * permutation_parity(lu.perm_r) * permutation_parity(lu.perm_c)
 
 
+def border_row_scales(j_values: np.ndarray, row_border: np.ndarray, n: int) -> np.ndarray:
+    """Powers of two (<= 1) by which the dense border rows are scaled before the LU.
+
+    With partial pivoting SuperLU would otherwise pick the dense row as pivot early (its
+    entries accumulate during the elimination), creating O(n^2) fill-in.  Scaling row i by
+    ``2**floor(log2(1e-3 max|J| / (n max|R_i|)))`` keeps it out of the pivot choice unless
+    the J block is itself (nearly) singular.  Powers of two make the scaling exact.
+    """
+    j_max = float(np.max(np.abs(j_values))) if j_values.size else 1.0
+    r_max = np.max(np.abs(row_border), axis=1)
+    scales = np.ones(row_border.shape[0])
+    usable = (r_max > 0.0) & np.isfinite(r_max) & (j_max > 0.0) & np.isfinite(j_max)
+    ratio = 1e-3 * j_max / (max(n, 1) * r_max[usable])
+    scales[usable] = np.minimum(1.0, 2.0 ** np.floor(np.log2(ratio)))
+    return scales
+
+
+class BorderedLU:
+    """LU factors of a bordered matrix M whose border rows were scaled: S M = L U (permuted).
+
+    Solves with M and M^T and gives sign det M (S > 0 does not change it).
+    """
+
+    def __init__(self, lu, row_scales: np.ndarray, n: int):
+        self.lu = lu
+        self.scales = np.concatenate([np.ones(n), row_scales])
+
+    def solve(self, rhs: np.ndarray, transpose: bool = False) -> np.ndarray:
+        """``M x = rhs`` (or ``M^T x = rhs``)."""
+        if transpose:
+            return self.scales * solve(self.lu, rhs, transpose=True)
+        return solve(self.lu, self.scales * rhs)
+
+    def determinant_sign(self) -> int:
+        """sign det M."""
+        return lu_determinant_sign(self.lu)
+
+
 class BorderedAssembler:
     """Assemble ``[[J, C], [R, D]]`` in CSC form for a fixed sparsity pattern of ``J``.
 
@@ -168,3 +208,18 @@ class BorderedAssembler:
             block[n:] = np.reshape(corner, (k, k))
             data[self.c_start:] = block.ravel(order="F")
         return sparse.csc_matrix((data, self.indices, self.indptr), shape=self.shape)
+
+    def factorize(self, j_values: np.ndarray, column_border, row_border, corner,
+                  permc_spec: str = "COLAMD") -> BorderedLU:
+        """Assemble with scaled border rows and factorise.
+
+        Raises
+        ------
+        SingularMatrixError
+        """
+        n, k = self.n, self.k
+        row_border = np.reshape(np.asarray(row_border, dtype=float), (k, n))
+        corner = np.reshape(np.asarray(corner, dtype=float), (k, k))
+        scales = border_row_scales(j_values, row_border, n)
+        matrix = self.assemble(j_values, column_border, scales[:, None] * row_border, scales[:, None] * corner)
+        return BorderedLU(factorize(matrix, permc_spec), scales, n)

@@ -172,11 +172,10 @@ def bordered_newton(problem: Problem, u0: np.ndarray, p0: float, theta: np.ndarr
                                 message=f"converged in {iteration} iterations", constraint_value=value)
         if iteration == max_iter:
             break
-        matrix = assembler.assemble(linearization.jacobian_values, linearization.parameter_derivative,
-                                    gradient[:n], gradient[n])
         try:
-            lu = factorize(matrix, permc_spec)
-            dx = solve(lu, -np.append(linearization.residual, value))
+            lu = assembler.factorize(linearization.jacobian_values, linearization.parameter_derivative,
+                                     gradient[:n], gradient[n], permc_spec)
+            dx = lu.solve(-np.append(linearization.residual, value))
         except SingularMatrixError as error:
             return NewtonResult(False, u, p, iteration, residual_norm, step_norm, linearization, True,
                                 f"singular bordered Jacobian at iteration {iteration + 1}: {error}", value)

@@ -22,11 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .linalg import factorize, lu_determinant_sign, solve
 from .metric import ArclengthMetric
 from .problem import Linearization, Problem
 
-__all__ = ["TangentResult", "compute_tangent", "tangent_predictor", "orientation_sign"]
+__all__ = ["TangentResult", "compute_tangent", "tangent_predictor"]
 
 
 @dataclass
@@ -42,20 +41,6 @@ class TangentResult:
 
     tangent: np.ndarray
     det_sign_augmented: int
-
-    @property
-    def det_sign_jacobian(self) -> int:
-        """sign det F_u = det_sign_augmented * sign(t_p)."""
-        return int(self.det_sign_augmented * np.sign(self.tangent[-1]))
-
-    def det_sign_extended(self, gradient: np.ndarray) -> int:
-        """sign det [[F_u, F_p], [gradient^T]] (e.g. the gradient of a fold monitor)."""
-        return int(self.det_sign_augmented * np.sign(np.dot(gradient, self.tangent)))
-
-
-def orientation_sign(value: float) -> int:
-    """+1 or -1 (zero counts as +1)."""
-    return -1 if value < 0 else 1
 
 
 def compute_tangent(problem: Problem, linearization: Linearization, border_row: np.ndarray,
@@ -84,16 +69,16 @@ def compute_tangent(problem: Problem, linearization: Linearization, border_row: 
         When the bordered matrix is singular (e.g. at a branch point).
     """
     n = problem.n
-    matrix = problem.bordered_assembler(1).assemble(
-        linearization.jacobian_values, linearization.parameter_derivative, border_row[:n], border_row[n])
-    lu = factorize(matrix, permc_spec)
+    lu = problem.bordered_assembler(1).factorize(
+        linearization.jacobian_values, linearization.parameter_derivative, border_row[:n], border_row[n],
+        permc_spec)
     unit = np.zeros(n + 1)
     unit[n] = 1.0
-    z = solve(lu, unit)
+    z = lu.solve(unit)
     tangent = orientation * metric.normalize(z)
     # r . z = 1 > 0, hence sign(r . t) = orientation and, by linearity in the last row,
     # sign det [[F_u, F_p], [(W t)^T]] = sign det [[F_u, F_p], [r^T]] * orientation.
-    return TangentResult(tangent, lu_determinant_sign(lu) * orientation)
+    return TangentResult(tangent, lu.determinant_sign() * orientation)
 
 
 def tangent_predictor(u: np.ndarray, p: float, tangent: np.ndarray, ds: float):

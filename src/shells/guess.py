@@ -9,26 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from .analytic import sector_radius
 from .equations import GibbsShapeModel, reference_states_numpy
 
-__all__ = ["sector_guess", "sector_radius"]
-
-
-def sector_radius(rho: float, area_stretch):
-    """Radius of the spherical sector (either side of the hemisphere) with area lambda_A A0.
-
-    R = lambda_A (1 + c) / sqrt(2 lambda_A (1 + c) - rho^2), c = sqrt(1 - rho^2)
-    (paper Eq. GeometricalCorrection); infinite for the flat disc.
-    """
-    c = np.sqrt(1.0 - rho ** 2)
-    a = np.asarray(area_stretch, dtype=float) * (1.0 + c)
-    disc = 2.0 * a - rho ** 2
-    if np.any(disc <= 0):
-        raise ValueError(
-            f"area_stretch {area_stretch!r} is at or below the flat disc spanning the rim "
-            f"(lambda_A = {rho ** 2 / (2 * (1 + c)):.6g}): no surface on the capillary has less area"
-        )
-    return a / np.sqrt(disc)
+__all__ = ["sector_guess", "sector_shape"]
 
 
 def sector_shape(rho: float, area_stretch: float, length: float):

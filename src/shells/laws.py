@@ -214,14 +214,16 @@ class CompressibleNeoHooke(Law):
         g = self.shear_to_lame
         if g == 0.0:
             return 1.0 / det_c
-        # W(2 g e^{2g} / D) / (2 g), evaluated in logs to avoid overflow for small D
+        # C33 = W(2 g e^{2g} / D) / (2 g)  (overflows only for det C < ~1e-300)
         arg = 2.0 * g * np.exp(2.0 * g) / det_c
         return np.real(lambertw(arg)) / (2.0 * g)
 
     def stress_expr(self, lambda_s, lambda_phi, params, aux=None):
         alpha, g = params[0], params[1]
         shear = self.skin_shear(alpha, g)
-        c33 = aux[0] if aux is not None else 1.0 / (lambda_s * lambda_phi) ** 2
+        if aux is None:
+            raise ValueError("the compressible neo-Hooke law needs the thickness stretch C33 (aux) for its tensions")
+        c33 = aux[0]
         j = lambda_s * lambda_phi
         return (
             1.0 + shear * (lambda_s / lambda_phi - c33 / j),
@@ -260,7 +262,7 @@ class Hooke(Law):
 
     def __post_init__(self):
         super().__post_init__()
-        _check_positive("shear_ratio (mu/K)", self.shear_ratio)
+        object.__setattr__(self, "shear_ratio", _check_positive("shear_ratio (mu/K)", self.shear_ratio))
 
     def stress_expr(self, lambda_s, lambda_phi, params, aux=None):
         k, mu = params[0], params[0] * params[1]
@@ -290,6 +292,7 @@ class NonlinearHooke(Law):
         nu = float(self.poisson)
         if not (-1.0 < nu < 1.0):
             raise ValueError(f"poisson (2D Poisson ratio) must lie in (-1, 1), got {nu!r}")
+        object.__setattr__(self, "poisson", nu)
 
     def stress_expr(self, lambda_s, lambda_phi, params, aux=None):
         alpha, nu = params[0], params[1]
@@ -317,4 +320,7 @@ def law_from_name(name: str, alpha: float, **kwargs) -> Law:
     key = aliases.get(key, key)
     if key not in LAW_NAMES:
         raise ValueError(f"unknown model {name!r}; choose one of {sorted(LAW_NAMES)}")
-    return LAW_NAMES[key](alpha=alpha, **kwargs)
+    try:
+        return LAW_NAMES[key](alpha=alpha, **kwargs)
+    except TypeError as exc:
+        raise ValueError(f"bad parameters for model {key!r}: {exc}") from None

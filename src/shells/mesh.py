@@ -54,19 +54,17 @@ def equidistribute(density, intervals: int, samples: int = 4001) -> np.ndarray:
     return nodes
 
 
-def graded_mesh(intervals: int, rho: float, length: float, rim_fraction: float = 0.5) -> np.ndarray:
-    """A mesh graded towards the rim so that the boundary layer of width ~rho/2 is resolved.
+def graded_mesh(intervals: int, rho: float, length: float, rim_fraction: float = 0.6) -> np.ndarray:
+    """A mesh graded geometrically towards the rim, where the anisotropy boundary layer sits.
 
-    About ``rim_fraction`` of the intervals go to the layer region, where the spacing decreases
-    geometrically (exponential density) toward the rim; the rest is uniform.
+    Density M(x) = 1 + c / (x + w) in the undeformed distance x = L0 - s0 from the rim, with
+    w = rho / 4 (the layer scale; the paper's decay length is s0* <= rho/2): equidistributing M
+    gives interval lengths growing geometrically away from the rim, as the adaptive meshes do.
+    ``c`` is chosen so that a fraction ``rim_fraction`` of the intervals lies in the graded part.
     """
-    w = rim_layer_width(rho, length)
-    # density: uniform background plus an exponential cluster at t = 1 of width w; the
-    # cluster weight is chosen so that it holds ~rim_fraction of the nodes.
-    background = 1.0
-    cluster_mass = rim_fraction / (1.0 - rim_fraction) * background
-    amplitude = cluster_mass / (w * (1.0 - np.exp(-1.0 / w)))
-    return equidistribute(lambda t: background + amplitude * np.exp(-(1.0 - t) / w), intervals)
+    w = 0.25 * rho
+    c = rim_fraction / (1.0 - rim_fraction) * length / np.log1p(length / w)
+    return equidistribute(lambda t: 1.0 + c / ((1.0 - t) * length + w), intervals, samples=20001)
 
 
 MeshSpec = Union[str, np.ndarray]

@@ -14,7 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .collocation import compiled_bvp
-from .guess import sector_guess, sector_radius
+from .analytic import sector_radius
+from .guess import sector_guess
 from .mesh import Discretisation
 from .newton import SparseEvaluator, newton
 from .scene import Scene
