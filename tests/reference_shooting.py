@@ -4,12 +4,12 @@ This is the *second method* kept in the test suite to check the collocation solv
 ``shells``.  It integrates the axisymmetric shape equations of an elastic skin with surface
 tension (paper Sec. 3.2, Eqs. shape_eqn_rz, shape_eqn_psi, shape_eqn_taus, written in the
 undeformed arclength s0 with ds/ds0 = lambda_s) from the apex to the rim with an explicit
-Runge-Kutta method (scipy's DOP853), and shoots on the two apex/pressure unknowns, as the
-paper did.  It shares no numerical code with the collocation solver: it only uses the
+Runge-Kutta method (scipy's DOP853) and shoots on the apex stretch and the pressure, as the
+paper did, here with multiple shooting for robustness (see "Root finding").  It shares no numerical code with the collocation solver: it only uses the
 constitutive-law objects (``stress_expr`` / ``aux_values``) and the reference geometry.
 
 Non-dimensional units: R0 = 1, gamma0 = 1.  Reference shape r0 = sin s0, s0 in [0, L0],
-L0 = pi - arcsin(rho).  The unknowns of the shooting are the apex stretch lambda0
+L0 = pi - arcsin(rho).  The physical unknowns of the shooting are the apex stretch lambda0
 (lambda_s = lambda_phi = lambda0 at the isotropic apex) and DP = 2 DeltaP_hat, the pressure
 difference in units gamma0/R0; the two conditions are r(L0) = rho and A/A0 = lambda_A.
 
@@ -124,7 +124,7 @@ from typing import Callable, Optional
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from shells.geometry import ReferenceSector
+from shells.geometry import ReferenceSector, sector_volume
 from shells.laws import CompressibleNeoHooke, Law
 
 __all__ = ["ShootingResult", "shoot_equilibrium", "sector_guess", "DEFAULT_APEX_OFFSET"]
@@ -522,8 +522,6 @@ def sector_guess(law: Law, rho: float, area_stretch: float):
     apex stretch R Theta / L0 of the sector covered with uniform meridional stretch (Theta
     the rim angle), close to sqrt(lambda_A).
     """
-    from shells.geometry import sector_volume
-
     sector = ReferenceSector(rho)
     radius, theta_rim, larger = _sector_shape(sector.rho, area_stretch)
     sigma = float(law.sphere_tension_from_area(area_stretch))
@@ -573,7 +571,8 @@ def shoot_equilibrium(law: Law, rho: float, area_stretch: float, *, rtol: float 
 
     Returns
     -------
-    ShootingResult (``converged`` False with a ``message`` when it failed)
+    ShootingResult; when it failed, ``converged`` is False, the numbers are NaN and
+    ``message`` says why.
     """
     if not getattr(law, "local", True):
         raise TypeError(
@@ -597,11 +596,13 @@ def shoot_equilibrium(law: Law, rho: float, area_stretch: float, *, rtol: float 
         a_g, p_g, _ = sector_guess(law, rho, area_stretch)
         x0 = shooter.vector(a_g, 2.0 * p_g, sector_state)
 
-    x, res, ok, iters, msg = _newton(shooter, area_stretch, x0)
+    compressive = float(law.sphere_tension_from_area(area_stretch)) <= 0.0
+    # compressive states are not reference solutions: do not insist (see module docstring)
+    x, res, ok, iters, msg = _newton(shooter, area_stretch, x0, maxiter=15 if compressive else 40)
     marching = 0
     if not ok:
         first_msg = msg
-        if float(law.sphere_tension_from_area(area_stretch)) <= 0.0:
+        if compressive:
             # the tension-free state separates this regime from lambda_A = 1: no marching
             msg = (f"failed: direct Newton: {first_msg}; compressive regime (sphere tension "
                    f"<= 0 at lambda_A={area_stretch:g}), not reachable by marching")
@@ -633,18 +634,22 @@ def shoot_equilibrium(law: Law, rho: float, area_stretch: float, *, rtol: float 
             if ok:
                 msg = f"converged after {marching} marching steps in lambda_A (direct Newton: {first_msg})"
             else:
-                x = xs[-1][1]
                 msg = (f"failed: direct Newton: {first_msg}; marching stopped at "
                        f"lambda_A={math.exp(t):.6g}: {msg}")
 
-    # ---- final integration of every segment with dense output
     m, nodes, length = shooter.m, shooter.nodes, shooter.length
+    if not ok:  # no numbers: a failed solve must not be mistaken for a reference value
+        nan = math.nan
+        return ShootingResult(nan, nan, nan, nan, nan, nan, nan, shooter.nfev, False, msg,
+                              area_stretch, rho, res, iters, marching, nan, m)
+
+    # ---- final integration of every segment with dense output
     sols, series = [], None
     for k in range(m):
         sol, extra = shooter.run(k, x, dense=True)
-        if sol is None:
+        if sol is None:  # pragma: no cover - the same shots succeeded inside Newton
             nan = math.nan
-            return ShootingResult(0.5 * x[1], x[0], nan, nan, nan, nan, nan, shooter.nfev, False,
+            return ShootingResult(nan, nan, nan, nan, nan, nan, nan, shooter.nfev, False,
                                   f"{msg}; final shot failed: {extra}", area_stretch, rho, res,
                                   iters, marching, nan, m)
         sols.append(sol)
@@ -692,7 +697,7 @@ def shoot_equilibrium(law: Law, rho: float, area_stretch: float, *, rtol: float 
     prof = profile(grid)
     fi_err = float(np.max(np.abs(prof["sigma_s"] * np.sin(prof["psi"]) - 0.5 * dp * prof["r"])))
     min_tension = float(min(prof["sigma_s"].min(), prof["sigma_phi"].min(), series.sigma0))
-    if ok and min_tension < 0.0:
+    if min_tension < 0.0:
         msg += "; compressive state (min tension < 0): not unique, not a reference solution"
     return ShootingResult(
         pressure=0.5 * dp,

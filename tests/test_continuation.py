@@ -106,6 +106,36 @@ def test_bordered_assembler_and_scaled_lu(k):
     assert lu.determinant_sign() == np.sign(np.linalg.det(dense))
 
 
+def test_bordered_lu_accurate_for_nearly_singular_blocks_and_fallback():
+    rng = np.random.default_rng(5)
+    checked = 0
+    for trial in range(120):
+        n = int(rng.integers(1, 25))
+        left, _ = np.linalg.qr(rng.normal(size=(n, n)))
+        right, _ = np.linalg.qr(rng.normal(size=(n, n)))
+        singular_values = np.exp(rng.uniform(-2, 2, size=n))
+        singular_values[-1] = 10.0 ** rng.uniform(-18, -6)  # J nearly singular (as at a fold)
+        J_dense = (left * singular_values) @ right.T * 10.0 ** rng.uniform(-8, 8)
+        C, R = rng.normal(size=n) * 10.0 ** rng.uniform(-4, 4), rng.normal(size=n) * 10.0 ** rng.uniform(-4, 4)
+        D = float(rng.normal()) * int(rng.integers(0, 2))
+        M = np.block([[J_dense, C[:, None]], [R[None, :], np.array([[D]])]])
+        if np.linalg.cond(M) > 1e8:
+            continue
+        J = sparse.csc_matrix(J_dense)
+        assembler = BorderedAssembler(n, J.indices, J.indptr, 1)
+        rhs = rng.normal(size=n + 1)
+        for backward_tol in (1e-11, 0.0):  # 0.0 forces the unscaled refactorisation
+            lu = assembler.factorize(J.data, C, R, D)
+            lu.backward_tol = backward_tol
+            for transpose in (False, True):
+                reference = np.linalg.solve(M.T if transpose else M, rhs)
+                error = np.max(np.abs(lu.solve(rhs, transpose) - reference)) / np.max(np.abs(reference))
+                assert error < 1e-7, (trial, backward_tol, transpose, error)
+            assert lu.determinant_sign() == np.sign(np.linalg.det(M))
+        checked += 1
+    assert checked > 50
+
+
 # ---------------------------------------------------------------------------- problem / AD
 def test_problem_derivatives_match_finite_differences():
     n = 9
@@ -133,6 +163,19 @@ def test_problem_derivatives_match_finite_differences():
     values, gradients = problem.scalar_values_and_gradients(u, p, theta)
     assert values[0] == pytest.approx(u[n // 2]) and gradients[0, n // 2] == 1.0 and gradients[0].sum() == 1.0
     assert np.allclose(problem.monitor_hessian_vector("u_mid", u, p, theta, v), 0.0)
+
+
+def test_mx_residual_fallback_gives_same_fold():
+    class MXProblem(Problem):  # force the MX code path (used when F cannot be expanded to SX)
+        def _build(self):
+            self._build_with(ca.MX)
+
+    n = 31
+    sx = bratu_problem(n)
+    mx = MXProblem(sx.residual_function, monitors={"u_mid": sx.differentiable_monitors["u_mid"]})
+    folds = [continuation(problem, np.zeros(n), 0.0, bratu_options(max_steps=25)).folds[0].p
+             for problem in (sx, mx)]
+    assert folds[0] == pytest.approx(folds[1], abs=1e-12)
 
 
 # ---------------------------------------------------------------------------- Bratu
@@ -228,6 +271,19 @@ def test_circle_two_folds_and_around(direction):
     assert np.all(np.abs(x ** 2 + branch.p ** 2 - 1) < 1e-10)
     assert branch.p[1] * direction > 0
     assert not branch.branch_points
+
+
+def test_angle_guard_limits_the_turn_between_tangents():
+    radius = 0.1  # ds = ds_max = radius would turn the tangent by 57 degrees per step
+    problem = scalar_problem(lambda x, p: x ** 2 + p ** 2 - radius ** 2)
+    options = ContinuationOptions(ds=0.1, ds_max=0.1, max_steps=40, max_angle=30.0)
+    branch = continuation(problem, [radius], 0.0, options)
+    assert branch.statistics["rejected_angle"] >= 1
+    metric = ArclengthMetric(1)
+    regular = [pt for pt in branch.points if not pt.special]
+    angles = [np.degrees(np.arccos(np.clip(metric.dot(a.tangent, b.tangent), -1, 1)))
+              for a, b in zip(regular[:-1], regular[1:])]
+    assert max(angles) <= 30.0 and len(branch.folds) >= 2
 
 
 def test_monitor_fold_located():
@@ -462,6 +518,18 @@ def test_natural_continuation_matches_pseudo_arclength():
 def test_bad_options_raise_value_error_naming_the_option(options, name):
     with pytest.raises(ValueError, match=rf"ContinuationOptions\.{name}\b"):
         ContinuationOptions(**options)
+
+
+def test_options_are_immutable_and_replace_revalidates():
+    import dataclasses
+
+    options = ContinuationOptions(ds=0.05, stop_events="e", fold_monitors="m")
+    assert options.stop_events == frozenset({"e"}) and options.fold_monitors == ("m",)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        options.ds = 1.0
+    assert options.replace(ds=0.02).ds == 0.02 and options.ds == 0.05
+    with pytest.raises(ValueError, match=r"ContinuationOptions\.ds_max"):
+        options.replace(ds_max=-1.0)
 
 
 def test_invalid_inputs_raise_value_error():

@@ -57,6 +57,8 @@ class TestFunction:
         ``crossed(previous_value, new_value) -> bool``; default :func:`sign_changed`.
     """
 
+    __test__ = False  # not a pytest test class
+
     kind: str
     name: str
     value: Callable[[PointState], float]

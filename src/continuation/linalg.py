@@ -1,6 +1,6 @@
 """Sparse linear algebra: LU factorisation, determinant signs and bordered matrices.
 
-The continuation engine only ever factorises *bordered* matrices
+The continuation engine factorises *bordered* matrices
 
     [[J, C],
      [R, D]]
@@ -8,7 +8,11 @@ The continuation engine only ever factorises *bordered* matrices
 where ``J`` is the sparse n x n Jacobian F_u with a sparsity pattern fixed per problem and
 ``C`` (n x k), ``R`` (k x n), ``D`` (k x k) are dense borders (k = 1 or 2).
 :class:`BorderedAssembler` precomputes the CSC index arrays of that pattern once, so that
-assembling a bordered matrix is a handful of vectorised copies.
+assembling a bordered matrix is a handful of vectorised copies.  Before the LU the dense
+rows are scaled by powers of two (:func:`border_row_scales`) so that SuperLU's partial
+pivoting does not select them early (which would fill the factors densely); solves are
+refined once and checked by their backward error, with an unscaled refactorisation as a
+fallback (:class:`BorderedLU`).
 """
 from __future__ import annotations
 
@@ -116,38 +120,101 @@ def lu_determinant_sign(lu) -> int:
 def border_row_scales(j_values: np.ndarray, row_border: np.ndarray, n: int) -> np.ndarray:
     """Powers of two (<= 1) by which the dense border rows are scaled before the LU.
 
-    With partial pivoting SuperLU would otherwise pick the dense row as pivot early (its
+    With partial pivoting SuperLU would otherwise pick a dense border row as pivot early (its
     entries accumulate during the elimination), creating O(n^2) fill-in.  Scaling row i by
     ``2**floor(log2(1e-3 max|J| / (n max|R_i|)))`` keeps it out of the pivot choice unless
-    the J block is itself (nearly) singular.  Powers of two make the scaling exact.
+    the J block is (nearly) singular.  Powers of two make the scaling exact.
     """
-    j_max = float(np.max(np.abs(j_values))) if j_values.size else 1.0
-    r_max = np.max(np.abs(row_border), axis=1)
+    j_max = float(np.max(np.abs(j_values))) if j_values.size else 0.0
+    r_max = np.max(np.abs(row_border), axis=1) if row_border.size else np.zeros(row_border.shape[0])
     scales = np.ones(row_border.shape[0])
-    usable = (r_max > 0.0) & np.isfinite(r_max) & (j_max > 0.0) & np.isfinite(j_max)
+    if not (np.isfinite(j_max) and j_max > 0.0):
+        return scales
+    usable = (r_max > 0.0) & np.isfinite(r_max)
     ratio = 1e-3 * j_max / (max(n, 1) * r_max[usable])
     scales[usable] = np.minimum(1.0, 2.0 ** np.floor(np.log2(ratio)))
     return scales
 
 
 class BorderedLU:
-    """LU factors of a bordered matrix M whose border rows were scaled: S M = L U (permuted).
+    """Solver for a bordered matrix M, factorised with scaled border rows (Ms = S M).
 
-    Solves with M and M^T and gives sign det M (S > 0 does not change it).
+    When rows were scaled, every solve is followed by one step of iterative refinement on
+    the unscaled system and a backward-error check.  Scaling a border row can ruin the
+    pivoting when the J block is itself nearly singular (the border row is then essential);
+    if the backward error exceeds ``backward_tol`` the matrix is refactorised without
+    scaling (stable partial pivoting, possibly more fill) and the solve is repeated.
+
+    Parameters
+    ----------
+    scaled_matrix : scipy.sparse.csc_matrix
+        ``S M`` (border rows already multiplied by ``row_scales``).
+    row_scales : array (k,)
+        Scales of the k border rows (powers of two).
+    n : int
+        Size of the J block.
+    permc_spec : str
+    backward_tol : float
     """
 
-    def __init__(self, lu, row_scales: np.ndarray, n: int):
-        self.lu = lu
+    def __init__(self, scaled_matrix: sparse.csc_matrix, row_scales: np.ndarray, n: int,
+                 permc_spec: str = "COLAMD", backward_tol: float = 1e-11):
+        self.matrix = scaled_matrix
+        self.permc_spec = permc_spec
+        self.backward_tol = backward_tol
         self.scales = np.concatenate([np.ones(n), row_scales])
+        self.rescaled = bool(np.any(row_scales != 1.0))
+        self.lu = factorize(scaled_matrix, permc_spec)
+        self._norms = {}
 
-    def solve(self, rhs: np.ndarray, transpose: bool = False) -> np.ndarray:
-        """``M x = rhs`` (or ``M^T x = rhs``)."""
-        if transpose:
+    def _unscaled_product(self, x: np.ndarray, transpose: bool) -> np.ndarray:
+        if transpose:  # M^T x = Ms^T S^-1 x
+            return self.matrix.T @ (x / self.scales)
+        return (self.matrix @ x) / self.scales
+
+    def _unscaled_norm(self, transpose: bool) -> float:
+        """Infinity norm of M (or M^T), from the CSC data without forming M."""
+        if transpose not in self._norms:
+            magnitude = np.abs(self.matrix.data) / self.scales[self.matrix.indices]
+            if transpose:  # column sums of |M|
+                sums = np.add.reduceat(magnitude, self.matrix.indptr[:-1]) if magnitude.size else magnitude
+            else:
+                sums = np.bincount(self.matrix.indices, weights=magnitude, minlength=self.matrix.shape[0])
+            self._norms[transpose] = float(np.max(sums)) if sums.size else 0.0
+        return self._norms[transpose]
+
+    def _solve_once(self, rhs: np.ndarray, transpose: bool) -> np.ndarray:
+        if transpose:  # M^T = Ms^T S^-1
             return self.scales * solve(self.lu, rhs, transpose=True)
         return solve(self.lu, self.scales * rhs)
 
+    def solve(self, rhs: np.ndarray, transpose: bool = False) -> np.ndarray:
+        """``M x = rhs`` (or ``M^T x = rhs``).
+
+        Raises
+        ------
+        SingularMatrixError
+            If the solution is not finite.
+        """
+        rhs = np.asarray(rhs, dtype=float)
+        solution = self._solve_once(rhs, transpose)
+        if not self.rescaled:
+            return solution
+        solution = solution + self._solve_once(rhs - self._unscaled_product(solution, transpose), transpose)
+        residual = rhs - self._unscaled_product(solution, transpose)
+        denominator = (self._unscaled_norm(transpose) * float(np.max(np.abs(solution)))
+                       + float(np.max(np.abs(rhs))))
+        if denominator > 0 and float(np.max(np.abs(residual))) > self.backward_tol * denominator:
+            unscaled = self.matrix.copy()
+            unscaled.data = unscaled.data / self.scales[unscaled.indices]
+            self.matrix, self.lu = unscaled, factorize(unscaled, self.permc_spec)
+            self.scales = np.ones_like(self.scales)
+            self.rescaled = False
+            return self._solve_once(rhs, transpose)
+        return solution
+
     def determinant_sign(self) -> int:
-        """sign det M."""
+        """sign det M (positive row scales do not change it)."""
         return lu_determinant_sign(self.lu)
 
 
@@ -222,4 +289,4 @@ class BorderedAssembler:
         corner = np.reshape(np.asarray(corner, dtype=float), (k, k))
         scales = border_row_scales(j_values, row_border, n)
         matrix = self.assemble(j_values, column_border, scales[:, None] * row_border, scales[:, None] * corner)
-        return BorderedLU(factorize(matrix, permc_spec), scales, n)
+        return BorderedLU(matrix, scales, n, permc_spec)

@@ -9,6 +9,7 @@ monitors and events, the length of ``initial_tangent``) are done by
 from __future__ import annotations
 
 import math
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Optional, Sequence
 
@@ -57,7 +58,7 @@ def _check_finite_values(name: str, values: Any) -> tuple:
     return numbers
 
 
-@dataclass
+@dataclass(frozen=True)
 class ContinuationOptions:
     """Numerical options of :func:`continuation` and :func:`natural_continuation`.
 
@@ -148,6 +149,11 @@ class ContinuationOptions:
         Column ordering of ``scipy.sparse.linalg.splu`` (fixed for a run).
     verbose : bool
         Print one line per accepted step.
+
+    Notes
+    -----
+    The dataclass is frozen; use :meth:`replace` (or ``dataclasses.replace``) to derive
+    modified options, which are validated again.
     """
 
     ds: float = 0.01
@@ -187,21 +193,23 @@ class ContinuationOptions:
     verbose: bool = False
 
     def __post_init__(self) -> None:
-        self.ds = _check_positive("ds", self.ds)
-        self.ds_min = _check_positive("ds_min", self.ds_min)
-        self.ds_max = _check_positive("ds_max", self.ds_max)
+        # frozen dataclass: normalised values are stored with object.__setattr__
+        object.__setattr__(self, "ds", _check_positive("ds", self.ds))
+        object.__setattr__(self, "ds_min", _check_positive("ds_min", self.ds_min))
+        object.__setattr__(self, "ds_max", _check_positive("ds_max", self.ds_max))
         if self.ds_min > self.ds_max:
             _fail("ds_min", f"must not exceed ds_max={self.ds_max!r}", self.ds_min)
         if not (self.ds_min <= self.ds <= self.ds_max):
             _fail("ds", f"must lie in [ds_min, ds_max] = [{self.ds_min!r}, {self.ds_max!r}]", self.ds)
-        self.ds_growth = _check_positive("ds_growth", self.ds_growth)
+        object.__setattr__(self, "ds_growth", _check_positive("ds_growth", self.ds_growth))
         if self.ds_growth < 1.0:
             _fail("ds_growth", "must be >= 1", self.ds_growth)
-        self.ds_shrink = _check_positive("ds_shrink", self.ds_shrink)
+        object.__setattr__(self, "ds_shrink", _check_positive("ds_shrink", self.ds_shrink))
         if self.ds_shrink >= 1.0:
             _fail("ds_shrink", "must lie in (0, 1)", self.ds_shrink)
-        self.easy_newton_iterations = _check_int("easy_newton_iterations", self.easy_newton_iterations, 0)
-        self.max_steps = _check_int("max_steps", self.max_steps, 0)
+        object.__setattr__(self, "easy_newton_iterations",
+                           _check_int("easy_newton_iterations", self.easy_newton_iterations, 0))
+        object.__setattr__(self, "max_steps", _check_int("max_steps", self.max_steps, 0))
 
         for name in ("p_min", "p_max"):
             value = getattr(self, name)
@@ -211,27 +219,27 @@ class ContinuationOptions:
                 _fail(name, "must be a number (or +-inf)", getattr(self, name))
             if math.isnan(value):
                 _fail(name, "must not be NaN", value)
-            setattr(self, name, value)
+            object.__setattr__(self, name, value)
         if not self.p_min < self.p_max:
             _fail("p_min", f"must be smaller than p_max={self.p_max!r}", self.p_min)
 
         for name in ("newton_tol", "newton_step_tol", "locate_tol", "bisection_tol"):
-            setattr(self, name, _check_positive(name, getattr(self, name)))
+            object.__setattr__(self, name, _check_positive(name, getattr(self, name)))
         for name in ("newton_max_iter", "start_max_iter", "locate_max_iter", "bisection_max_iter"):
-            setattr(self, name, _check_int(name, getattr(self, name), 1))
+            object.__setattr__(self, name, _check_int(name, getattr(self, name), 1))
 
-        self.max_angle = _check_positive("max_angle", self.max_angle)
+        object.__setattr__(self, "max_angle", _check_positive("max_angle", self.max_angle))
         if self.max_angle > 180.0:
             _fail("max_angle", "must be an angle in degrees in (0, 180]", self.max_angle)
-        self.max_step_ratio = _check_positive("max_step_ratio", self.max_step_ratio)
+        object.__setattr__(self, "max_step_ratio", _check_positive("max_step_ratio", self.max_step_ratio))
 
         if self.u_weights is not None:
             weights = np.asarray(self.u_weights, dtype=float)
             if weights.ndim > 1 or weights.size == 0 or not np.all(np.isfinite(weights)) or np.any(weights <= 0):
                 _fail("u_weights", "must be None, a positive float or a 1-D array of positive floats",
                       self.u_weights)
-            self.u_weights = float(weights) if weights.ndim == 0 else weights.copy()
-        self.p_weight = _check_positive("p_weight", self.p_weight)
+            object.__setattr__(self, "u_weights", float(weights) if weights.ndim == 0 else weights.copy())
+        object.__setattr__(self, "p_weight", _check_positive("p_weight", self.p_weight))
 
         if self.initial_tangent is not None:
             tangent = np.asarray(self.initial_tangent, dtype=float)
@@ -239,32 +247,32 @@ class ContinuationOptions:
                     or not np.any(tangent != 0.0):
                 _fail("initial_tangent", "must be a finite nonzero 1-D array of length n + 1",
                       self.initial_tangent)
-            self.initial_tangent = tangent.copy()
+            object.__setattr__(self, "initial_tangent", tangent.copy())
 
         for name in ("detect_folds", "detect_branch_points", "stop_at_targets", "verbose"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 _fail(name, "must be a bool", getattr(self, name))
-            setattr(self, name, bool(getattr(self, name)))
+            object.__setattr__(self, name, bool(getattr(self, name)))
 
         if isinstance(self.fold_monitors, str):
-            self.fold_monitors = (self.fold_monitors,)
+            object.__setattr__(self, "fold_monitors", (self.fold_monitors,))
         try:
-            self.fold_monitors = tuple(self.fold_monitors)
+            object.__setattr__(self, "fold_monitors", tuple(self.fold_monitors))
         except TypeError:
             _fail("fold_monitors", "must be a sequence of monitor names", self.fold_monitors)
         if not all(isinstance(name, str) for name in self.fold_monitors):
             _fail("fold_monitors", "must contain monitor names (str)", self.fold_monitors)
 
         if isinstance(self.stop_events, str):
-            self.stop_events = {self.stop_events}
+            object.__setattr__(self, "stop_events", {self.stop_events})
         try:
-            self.stop_events = frozenset(self.stop_events)
+            object.__setattr__(self, "stop_events", frozenset(self.stop_events))
         except TypeError:
             _fail("stop_events", "must be a set of event names", self.stop_events)
         if not all(isinstance(name, str) for name in self.stop_events):
             _fail("stop_events", "must contain event names (str)", self.stop_events)
 
-        self.p_targets = _check_finite_values("p_targets", self.p_targets)
+        object.__setattr__(self, "p_targets", _check_finite_values("p_targets", self.p_targets))
         if not isinstance(self.monitor_targets, Mapping):
             _fail("monitor_targets", "must be a mapping monitor name -> sequence of values",
                   self.monitor_targets)
@@ -273,17 +281,21 @@ class ContinuationOptions:
             if not isinstance(name, str):
                 _fail("monitor_targets", "keys must be monitor names (str)", name)
             targets[name] = _check_finite_values(f"monitor_targets[{name!r}]", values)
-        self.monitor_targets = targets
+        object.__setattr__(self, "monitor_targets", targets)
 
         _check_callable("adapt", self.adapt)
         _check_callable("needs_adaptation", self.needs_adaptation)
         _check_callable("point_callback", self.point_callback)
-        self.adapt_every = _check_int("adapt_every", self.adapt_every, 0)
+        object.__setattr__(self, "adapt_every", _check_int("adapt_every", self.adapt_every, 0))
         if self.adapt is None and (self.adapt_every > 0 or self.needs_adaptation is not None):
             _fail("adapt", "must be given when adapt_every > 0 or needs_adaptation is set", self.adapt)
 
         if self.permc_spec not in PERMC_SPECS:
             _fail("permc_spec", f"must be one of {PERMC_SPECS}", self.permc_spec)
+
+    def replace(self, **changes) -> "ContinuationOptions":
+        """A validated copy with some options changed (the options are immutable)."""
+        return dataclasses.replace(self, **changes)
 
     @property
     def cos_max_angle(self) -> float:

@@ -77,8 +77,11 @@ class _Tracer:
         self.metric = ArclengthMetric(problem.n, self.options.u_weights, self.options.p_weight)
         self.tests: List[TestFunction] = build_test_functions(problem, self.options)
         self.target_names = {t.name for t in self.tests if t.kind == "target"}
-        self.branch.problems.append(problem)
-        self.problem_index = len(self.branch.problems) - 1
+        known = [i for i, other in enumerate(self.branch.problems) if other is problem]
+        if not known:
+            self.branch.problems.append(problem)
+            known = [len(self.branch.problems) - 1]
+        self.problem_index = known[0]
 
     # ------------------------------------------------------------------ states
     def make_state(self, result: NewtonResult, border_row: np.ndarray, orientation: int = 1) -> PointState:
@@ -165,14 +168,24 @@ class _Tracer:
         result = natural_newton(self.problem, u0, p0, self.theta, tol=options.newton_tol,
                                 step_tol=options.newton_step_tol, max_iter=options.start_max_iter,
                                 permc_spec=options.permc_spec)
-        if not result.converged:
-            raise _Stop(StopReason.START_FAILED, f"Newton at fixed p0={p0:.10g} failed: {result.message}")
         n = self.problem.n
         if options.initial_tangent is not None:
             border = self.metric.row(self.metric.normalize(options.initial_tangent))
         else:
             border = np.zeros(n + 1)
             border[n] = 1.0
+        if not result.converged and result.singular and options.initial_tangent is not None:
+            # F_u singular at p0 (e.g. starting on a fold): converge on the hyperplane through
+            # (u0, p0) orthogonal to the supplied tangent instead of at fixed p
+            constraint = ArclengthConstraint(border, np.append(u0, p0))
+            result = bordered_newton(self.problem, u0, p0, self.theta, constraint, tol=options.newton_tol,
+                                     step_tol=options.newton_step_tol, max_iter=options.start_max_iter,
+                                     permc_spec=options.permc_spec)
+        if not result.converged:
+            if result.singular:
+                raise _Stop(StopReason.SINGULAR, f"Newton at fixed p0={p0:.10g} failed: {result.message}; "
+                                                 "F_u is singular: supply options.initial_tangent")
+            raise _Stop(StopReason.START_FAILED, f"Newton at fixed p0={p0:.10g} failed: {result.message}")
         try:
             state = self.make_state(result, border, direction)
         except SingularMatrixError as error:
@@ -316,9 +329,9 @@ class _Tracer:
                     if options.verbose:
                         print(f"step {n_steps:5d}  p={new.p:.10g}  ds={ds_used:.3e}  "
                               f"newton={new.newton_iterations}  |F|={new.residual_norm:.2e}")
-                    new = self.maybe_adapt(new, n_steps)
-                    ds = grow_step(ds_used, new.newton_iterations, options)
-                    state = new
+                    iterations = new.newton_iterations
+                    state = self.maybe_adapt(new, n_steps)
+                    ds = grow_step(ds_used, iterations, options)
             except StopContinuation as stop:
                 raise _Stop(StopReason.CALLBACK, str(stop) or "stopped by a user callback")
         except _Stop as stop:

@@ -150,8 +150,10 @@ class Branch:
     stop_reason : StopReason
     stop_message : str
     statistics : dict
-        Counters: accepted steps, rejections by cause, retries, Newton iterations, LU
-        factorisations are not counted individually; adaptations, special points.
+        Counters: 'steps_accepted', 'retries' (step-size reductions), 'rejected_newton',
+        'rejected_singular', 'rejected_angle', 'rejected_distance' (rejections by cause),
+        'newton_iterations' (corrector iterations, all attempts), 'special_points',
+        'location_failures', 'adaptations'.
     timing : dict
         Wall-clock seconds: 'total', 'start', 'steps', 'location', 'adaptation', 'per_step'.
     problems : list of Problem

@@ -357,10 +357,16 @@ def _solve_pressure(discretised, target, tol, max_iter, initial, raise_on_failur
 
 
 def estimate_pressure_error(sol: Solution) -> float:
-    """|DeltaP_hat(N) - DeltaP_hat(2N)| with the 2N solve warm-started from the interpolated solution."""
+    """|DeltaP_hat(N) - DeltaP_hat(2N)| at the same area stretch, the 2N solve warm-started from the interpolated solution.
+
+    Whatever the control of ``sol``, the refined problem is solved at the area stretch of
+    ``sol``, so that the estimate is the error of the pressure-deformation relation at this
+    deformation (under pressure control the pressure itself is exact by construction).
+    Returns nan if the refined solve does not converge.
+    """
     fine = sol.discretised.refined()
     w0 = sol.discretised.prolongate(sol.w, fine)
-    fine_sol = solve_discretised(fine, sol.control, sol.target, w0, tol=1e-13, max_iter=12)
+    fine_sol = solve_discretised(fine, "area_stretch", sol.area_stretch, w0, tol=1e-12, max_iter=20)
     if not fine_sol.converged:
         return float("nan")
     return abs(sol.pressure - fine_sol.pressure)
