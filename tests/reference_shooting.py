@@ -83,10 +83,14 @@ Root finding: multiple shooting
 Plain shooting from the apex (the paper's method) is ill-conditioned when the skin is stiff
 compared with the tension (alpha / sigma large): elastic perturbations of the sphere grow
 roughly like exp(nu s0) with nu^2 ~ alpha / sigma, so that e.g. at alpha = 10,
-lambda_A = 0.975, rho = 0.5 d r(L0)/d lambda0 ~ 1e4 and Newton's basin shrinks to ~1e-6.
+lambda_A = 0.975, rho = 0.5 d r(L0)/d lambda0 ~ 2e4 and the Jacobian already changes by 20%
+over a step 1e-5 in lambda0 (Newton fails from the sector guess).
 For small rho the singular modes of the (removed) south pole, ~ (pi - s0)^-2, amplify the
 rim condition by ~1/rho^2 as well.  The solver therefore uses multiple shooting with M
-segments of equal length in s0 (``segments``, default 8; M = 1 is plain shooting):
+segments of equal length in s0 (``segments``; M = 1 is plain shooting).  By default
+M = max(8, ceil(nu L0 / 2)) <= 64 with nu^2 = d(sigma_s)/d(ls) / |sigma| at the sphere of the
+same area, so that the growth over one segment stays ~e^2 (the estimate of nu matches the
+measured growth within ~10% for neo-Hooke at alpha = 10):
 
 * segment 0 starts from the apex series at s0 = eps with the unknowns (lambda0, DP);
 * segments 1 .. M-2 start at their left node from unknown states (lp, w, ls) and integrate
@@ -332,7 +336,8 @@ class _MultipleShooter:
     bracketed groups only for M >= 2); see the module docstring.
     """
 
-    def __init__(self, law: Law, rho: float, rtol: float, atol: float, eps: float, segments: int):
+    def __init__(self, law: Law, rho: float, rtol: float, atol: float, eps: float, segments: int,
+                 max_nfev: int):
         self.cons = _Constitutive(law)
         self.sector = ReferenceSector(rho)
         self.ode = _ShapeODE(self.cons, self.sector)
@@ -354,6 +359,12 @@ class _MultipleShooter:
         if self.m >= 2:
             self.deps.append([1, self.n - 2, self.n - 1])
         self.nfev = 0
+        self.max_nfev = int(max_nfev)
+
+    @property
+    def exhausted(self) -> bool:
+        """True once the budget of right-hand-side evaluations is spent."""
+        return self.nfev > self.max_nfev
 
     # ------------------------------------------------------------------ layout
     def vector(self, a: float, dp: float, state_at) -> np.ndarray:
@@ -383,6 +394,8 @@ class _MultipleShooter:
 
     def run(self, k: int, x, dense: bool = False):
         """Integrate segment k; returns (sol, series) or (None, reason)."""
+        if self.exhausted:
+            return None, f"budget of {self.max_nfev} right-hand-side evaluations exhausted"
         if not np.all(np.isfinite(x)) or x[0] <= 0.0:
             return None, f"invalid unknowns (lambda0={x[0]!r})"
         try:
@@ -529,6 +542,14 @@ def sector_guess(law: Law, rho: float, area_stretch: float):
     return radius * theta_rim / sector.length, sigma / radius, vol
 
 
+def _auto_segments(law: Law, rho: float, area_stretch: float, growth: float = 2.0) -> int:
+    """M = max(8, ceil(nu L0 / growth)) <= 64, nu^2 = d(sigma_s)/d(ls) / |sigma| at the sphere."""
+    lam = math.sqrt(area_stretch)
+    sigma, _, dss_dls, _, _, _ = _Constitutive(law).tangent(lam, lam)
+    nu = math.sqrt(abs(dss_dls) / max(abs(sigma), 1e-12))
+    return int(min(64, max(8, math.ceil(nu * ReferenceSector(rho).length / growth))))
+
+
 def _sector_state(rho: float, area_stretch: float):
     """Guess state_at(s0) -> (lp, w, ls) of the sector with uniform meridional stretch."""
     length = ReferenceSector(rho).length
@@ -552,8 +573,9 @@ def _profile_state(result: "ShootingResult"):
 
 # ============================================================================ public API
 def shoot_equilibrium(law: Law, rho: float, area_stretch: float, *, rtol: float = 1e-12,
-                      atol: float = 1e-13, guess=None, segments: int = 8,
-                      apex_offset: float = DEFAULT_APEX_OFFSET) -> ShootingResult:
+                      atol: float = 1e-13, guess=None, segments: Optional[int] = None,
+                      apex_offset: float = DEFAULT_APEX_OFFSET,
+                      max_nfev: int = 1_000_000) -> ShootingResult:
     """Equilibrium of a droploon on a capillary at prescribed area stretch, by shooting.
 
     Parameters
@@ -566,7 +588,9 @@ def shoot_equilibrium(law: Law, rho: float, area_stretch: float, *, rtol: float 
         used), or (apex_stretch, pressure) with pressure = DeltaP_hat; default: the
         spherical-sector approximation.
     segments : number of shooting segments M (1 = plain shooting from the apex, as in the
-        paper; see the module docstring).
+        paper); default: from the stiffness estimate nu (module docstring).
+    max_nfev : budget of right-hand-side evaluations (a typical solve needs ~2e4); the solve
+        fails cleanly when it is spent (only near the tension-free state).
     apex_offset : s0 at which the integration starts from the apex series.
 
     Returns
@@ -581,7 +605,9 @@ def shoot_equilibrium(law: Law, rho: float, area_stretch: float, *, rtol: float 
     area_stretch = float(area_stretch)
     if not (np.isfinite(area_stretch) and area_stretch > 0.0):
         raise ValueError(f"area_stretch must be > 0, got {area_stretch!r}")
-    shooter = _MultipleShooter(law, rho, rtol, atol, apex_offset, segments)
+    if segments is None:
+        segments = _auto_segments(law, rho, area_stretch)
+    shooter = _MultipleShooter(law, rho, rtol, atol, apex_offset, segments, max_nfev)
     rho = shooter.sector.rho
     sector_state = _sector_state(rho, area_stretch)
 
@@ -613,7 +639,7 @@ def shoot_equilibrium(law: Law, rho: float, area_stretch: float, *, rtol: float 
             ref = shooter.vector(1.0, 2.0, lambda s0: (1.0, 1.0, 1.0))
             xs = [(0.0, ref)]
             dt = math.copysign(min(0.1, abs(t_end)), t_end)
-            while abs(dt) >= 1e-4:
+            while abs(dt) >= 1e-4 and not shooter.exhausted:
                 t_new = t_end if abs(t_end - t) <= abs(dt) * 1.0000001 else t + dt
                 if len(xs) >= 2:  # secant predictor
                     (t1, x1), (t2, x2) = xs[-2], xs[-1]

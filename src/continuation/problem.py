@@ -22,6 +22,7 @@ import numpy as np
 import scipy.sparse as sparse
 
 from .linalg import BorderedAssembler
+from .sparse_ad import sparse_jacobian
 
 __all__ = ["Problem", "Linearization", "RESERVED_NAMES"]
 
@@ -209,7 +210,7 @@ class Problem:
         u, p, theta = self._symbols(symbol_type)
         inputs = [u, p, theta] if self.has_theta else [u, p]
         F = self._apply(self.residual_function, u, p, theta)
-        J = ca.jacobian(F, u)
+        J = sparse_jacobian(F, u)
         sparsity = J.sparsity()
         self.jacobian_pattern = (np.array(sparsity.row(), dtype=np.int32),
                                  np.array(sparsity.colind(), dtype=np.int64))

@@ -20,3 +20,5 @@ __version__ = "0.1.0"
 from .scene import Scene  # noqa: F401,E402
 from .mesh import Discretisation  # noqa: F401,E402
 from .solve import solve, solve_all, Solution, ConvergenceError, DEFAULT_DISCRETISATION  # noqa: F401,E402
+from .branch import trace, Trace, BranchSettings  # noqa: F401,E402
+from .critical import critical_state, CriticalState  # noqa: F401,E402

@@ -12,7 +12,7 @@ from math import factorial
 
 import numpy as np
 
-from .mesh import equidistribute
+from .mesh import apex_density, equidistribute
 
 __all__ = ["derivative_jumps", "monitor_density", "adapted_nodes", "adapt"]
 
@@ -53,6 +53,10 @@ def monitor_density(discretised, w: np.ndarray, floor_fraction: float = 0.05) ->
     h = np.diff(discretised.nodes)
     mean = float(np.sum(density * h))
     density = density + floor_fraction * max(mean, 1e-12)
+    # the apex is a regular singular point with order reduction of the node values: keep a
+    # small geometric cluster there (its weight follows the mean density)
+    mid = 0.5 * (discretised.nodes[1:] + discretised.nodes[:-1])
+    density = density + max(mean, 1e-12) * apex_density(mid)
     # smooth: limit the ratio of neighbouring densities (avoids abrupt interval-size jumps)
     for _ in range(2):
         density = np.maximum(density, 0.5 * np.concatenate([density[1:], [0]]))

@@ -24,6 +24,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from continuation.sparse_ad import sparse_jacobian
+
 from .equations import reference_derivative, reference_states, shape_model
 from .scheme import scheme as get_scheme
 
@@ -198,15 +200,23 @@ class CompiledBVP:
             m.global_residuals(area_stretch, g, params),
         )
         outputs = ca.vertcat(area_stretch, volume_stretch, pressure, m.apex_stress(z_all[:, 0], g), ca.mmax(fi_i))
-        jac = ca.jacobian(residual, w)
+        jac = sparse_jacobian(residual, w)
         self.residual = ca.Function("residual", [w, theta], [residual])
         self.residual_jacobian = ca.Function("residual_jacobian", [w, theta], [residual, jac])
         self.outputs = ca.Function("outputs", [w, theta], [outputs])
-        self.outputs_jacobian = ca.Function("outputs_jacobian", [w, theta], [ca.jacobian(outputs[:4], w)])
-        self.parameter_jacobian = ca.Function("parameter_jacobian", [w, theta], [ca.jacobian(residual, theta)])
+        self.outputs_jacobian = ca.Function("outputs_jacobian", [w, theta], [sparse_jacobian(outputs[:4], w, min_dense=0)])
         sp = jac.sparsity()
         self.jacobian_pattern = (np.array(sp.row(), dtype=np.int32), np.array(sp.colind(), dtype=np.int32))
         self.symbols = (w, theta, residual, outputs)
+        self._parameter_jacobian = None
+
+    @property
+    def parameter_jacobian(self) -> ca.Function:
+        """dF/dtheta (w, theta) -> sparse (n, n_theta), built on first use (for sensitivities)."""
+        if self._parameter_jacobian is None:
+            w, theta, residual, _ = self.symbols
+            self._parameter_jacobian = ca.Function("parameter_jacobian", [w, theta], [ca.jacobian(residual, theta)])
+        return self._parameter_jacobian
 
 
 _CACHE: dict = {}

@@ -54,17 +54,31 @@ def equidistribute(density, intervals: int, samples: int = 4001) -> np.ndarray:
     return nodes
 
 
-def graded_mesh(intervals: int, rho: float, length: float, rim_fraction: float = 0.6) -> np.ndarray:
-    """A mesh graded geometrically towards the rim, where the anisotropy boundary layer sits.
+def apex_density(t, fraction: float = 0.15, width: float = 0.02):
+    """A density cluster at the apex holding ~``fraction`` of the intervals (relative to a unit background).
+
+    The apex is a regular singular point of the shape equations where the node values
+    converge at order 4 only (instead of 2d): a few geometrically small intervals there make
+    the apex stress as accurate as the rest.  ``width`` is in units of t = s0/L0.
+    """
+    c = fraction / (1.0 - fraction) / np.log1p(1.0 / width)
+    return c / (np.asarray(t) + width)
+
+
+def graded_mesh(intervals: int, rho: float, length: float, rim_fraction: float = 0.55) -> np.ndarray:
+    """A mesh graded geometrically towards the rim (anisotropy boundary layer) and the apex.
 
     Density M(x) = 1 + c / (x + w) in the undeformed distance x = L0 - s0 from the rim, with
     w = rho / 4 (the layer scale; the paper's decay length is s0* <= rho/2): equidistributing M
     gives interval lengths growing geometrically away from the rim, as the adaptive meshes do.
     ``c`` is chosen so that a fraction ``rim_fraction`` of the intervals lies in the graded part.
+    A small cluster at the apex is added (:func:`apex_density`).
     """
     w = 0.25 * rho
     c = rim_fraction / (1.0 - rim_fraction) * length / np.log1p(length / w)
-    return equidistribute(lambda t: 1.0 + c / ((1.0 - t) * length + w), intervals, samples=20001)
+    base = lambda t: 1.0 + c / ((1.0 - t) * length + w)
+    total = 1.0 + c * np.log1p(length / w) / length  # mean of base over t in [0, 1]
+    return equidistribute(lambda t: base(t) + total * apex_density(t), intervals, samples=20001)
 
 
 MeshSpec = Union[str, np.ndarray]

@@ -91,6 +91,7 @@ def newton(evaluate, w0, theta, *, tol=1e-11, max_iter=30, min_damping=1.0 / 64,
     if not np.all(np.isfinite(f)):
         return NewtonResult(w, False, 0, np.inf, np.inf, "residual is not finite at the starting point")
     step_norm = np.inf
+    previous_step = np.inf
     lu = None
     for it in range(1, max_iter + 1):
         lu = _factor(j)
@@ -120,4 +121,9 @@ def newton(evaluate, w0, theta, *, tol=1e-11, max_iter=30, min_damping=1.0 / 64,
         residual_norm = float(np.max(np.abs(f)))
         if damping * step_norm <= tol and residual_norm <= 1e3 * tol:
             return NewtonResult(w, True, it, residual_norm, damping * step_norm, "converged", lu)
+        if damping == 1.0 and step_norm <= 1e3 * tol and step_norm > 0.25 * previous_step:
+            # full steps no longer shrink quadratically: the iteration sits at the rounding
+            # floor of an ill-conditioned system, within 1e3 tol of the solution
+            return NewtonResult(w, True, it, residual_norm, step_norm, "converged (rounding floor)", lu)
+        previous_step = damping * step_norm
     return NewtonResult(w, False, max_iter, float(np.max(np.abs(f))), step_norm, f"no convergence in {max_iter} iterations")

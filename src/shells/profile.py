@@ -128,3 +128,36 @@ def profile_dataset(sol) -> xr.Dataset:
         points="apex, collocation points, rim",
     )
     return ds
+
+
+def profile_on_grid(discretised, w: np.ndarray, t: np.ndarray) -> dict:
+    """Profile variables at normalised arclengths t in [0, 1] (NumPy arrays of len(t)).
+
+    States come from the collocation polynomials; lambda_s is obtained by inverting the law
+    pointwise (isotropic at the apex t = 0); for Gibbs the uniform gauge stretch is used.
+    """
+    from .interpolate import evaluate_states
+
+    law, ref = discretised.scene.model, discretised.scene.reference
+    model = discretised.bvp.model
+    g = discretised.bvp.layout.globals(w)
+    s0 = ref.length * np.asarray(t, dtype=float)
+    x = evaluate_states(discretised, w, t)
+    x[:3] += reference_states_numpy(s0, 3)
+    r, z, psi = x[0], x[1], x[2]
+    apex = s0 == 0.0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        lambda_phi = r / np.sin(s0)
+    if isinstance(model, GibbsShapeModel):
+        lambda_s = np.full_like(s0, g[2])
+        lambda_phi[apex] = g[2]
+        sigma_s = sigma_phi = np.full_like(s0, g[1])
+    else:
+        sigma_s = x[3]
+        lambda_s = np.empty_like(s0)
+        if np.any(apex):
+            lambda_s[apex] = _isotropic_stretch(law, float(sigma_s[apex][0]))
+            lambda_phi[apex] = lambda_s[apex]
+        lambda_s[~apex] = invert_meridional_stretch(law, sigma_s[~apex], lambda_phi[~apex])
+        sigma_phi = law.stresses(lambda_s, lambda_phi)[1]
+    return {"r": r, "z": z, "psi": psi, "lambda_s": lambda_s, "lambda_phi": lambda_phi, "sigma_s": sigma_s, "sigma_phi": sigma_phi}

@@ -357,16 +357,28 @@ def _solve_pressure(discretised, target, tol, max_iter, initial, raise_on_failur
 
 
 def estimate_pressure_error(sol: Solution) -> float:
-    """|DeltaP_hat(N) - DeltaP_hat(2N)| at the same area stretch, the 2N solve warm-started from the interpolated solution.
+    """A posteriori error of ``sol.pressure`` at the area stretch of ``sol`` (see :func:`estimate_errors_at`).
 
-    Whatever the control of ``sol``, the refined problem is solved at the area stretch of
-    ``sol``, so that the estimate is the error of the pressure-deformation relation at this
-    deformation (under pressure control the pressure itself is exact by construction).
-    Returns nan if the refined solve does not converge.
+    Whatever the control of ``sol``, the estimate is the error of the pressure-deformation
+    relation at this deformation (under pressure control the pressure itself is exact by
+    construction and the error sits in lambda_A).
     """
-    fine = sol.discretised.refined()
-    w0 = sol.discretised.prolongate(sol.w, fine)
-    fine_sol = solve_discretised(fine, "area_stretch", sol.area_stretch, w0, tol=1e-12, max_iter=20)
+    return estimate_errors_at(sol.discretised, sol.w, sol.area_stretch)["pressure"]
+
+
+def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: float) -> dict:
+    """|q(N) - q(2N)| at fixed area stretch for q = DeltaP_hat, V/V0 and the apex stress.
+
+    The 2N mesh splits every interval in two and the 2N solve starts from the interpolated
+    ``w``; for a scheme of order p the estimate exceeds the true error of the N solution by
+    the factor 1/(1 - 2^-p) in the asymptotic regime.  All values are nan if the refined
+    solve does not converge.
+    """
+    coarse = discretised.outputs(w, discretised.theta("area_stretch", area_stretch))
+    fine = discretised.refined()
+    w0 = discretised.prolongate(w, fine)
+    fine_sol = solve_discretised(fine, "area_stretch", area_stretch, w0, tol=1e-12, max_iter=20)
+    names = ("pressure", "volume_stretch", "apex_stress")
     if not fine_sol.converged:
-        return float("nan")
-    return abs(sol.pressure - fine_sol.pressure)
+        return {name: float("nan") for name in names}
+    return {name: abs(coarse[name] - fine_sol._outputs[name]) for name in names}

@@ -1,0 +1,379 @@
+"""Droploon branches: pseudo-arclength continuation of the pressure-deformation relation.
+
+``shells.trace(scene)`` traces the equilibria through the reference state lambda_A = 1 by
+inflation up to ``stretch_max`` and by deflation down to the critical stretch where
+DeltaP_hat -> 0, with the generic engine of the ``continuation`` package.  The continuation
+parameter is the prescribed area stretch (the BVP's area control); the pressure, the volume
+and the apex stress are monitors.  Limit points of the pressure (the pressure maximum, a fold
+under pressure control) and of the volume (folds under volume control) are located on the
+augmented system by the engine.  The mesh is adapted during the continuation so that the a
+posteriori error estimate of every point stays below ``tol``.
+
+Stability (axisymmetric perturbations only; non-axisymmetric wrinkling and buckling are
+outside the model):
+
+* under volume control a state is stable iff the sign of the determinant of the
+  volume-controlled Jacobian equals its sign at the reference state (which is stable: it
+  minimises the energy at fixed volume); the sign changes where an eigenvalue of the second
+  variation crosses zero;
+* under pressure control a state is stable iff it is stable under volume control and
+  dDeltaP/dV > 0 along the branch (the Schur complement of the enthalpy Hessian).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+import xarray as xr
+
+from continuation import ContinuationOptions, Problem, StopReason, continuation
+
+from .adapt import adapted_nodes
+from .interpolate import evaluate_states, prolongate
+from .mesh import Discretisation
+from .scene import Scene
+from .solve import DEFAULT_DISCRETISATION, Discretised, estimate_errors_at, solve_discretised
+
+__all__ = ["trace", "Trace", "BranchSettings"]
+
+
+@dataclass(frozen=True)
+class BranchSettings:
+    """Settings of :func:`trace` (validated).
+
+    Attributes
+    ----------
+    stretch_max : float
+        Inflation ends at this area stretch (located exactly).
+    deflate : bool
+        Also trace the deflation branch down to the critical stretch.
+    stretch_values : tuple of float
+        Area stretches inserted as exact points (for point-by-point comparisons).
+    pressure_stop : float
+        Deflation stops when DeltaP_hat (or the apex stress) falls to this value (> 0).
+    tol : float
+        Absolute tolerance on the estimated error of DeltaP_hat at every point.
+    ds, ds_max : float
+        Initial and largest continuation step (arclength in (u / sqrt(n), lambda_A)).
+    adapt_every : int
+        Re-equidistribute the mesh every this many steps (and whenever the error estimate
+        exceeds ``tol``).
+    max_intervals : int
+        Upper bound of the number of mesh intervals.
+    profile_points : int
+        Number of s0 points of the stored profiles.
+    """
+
+    stretch_max: float = 4.0
+    deflate: bool = True
+    stretch_values: tuple = ()
+    pressure_stop: float = 1e-6
+    tol: float = 1e-8
+    ds: float = 0.05
+    ds_max: float = 0.25
+    adapt_every: int = 8
+    max_intervals: int = 160
+    max_steps: int = 3000
+    profile_points: int = 201
+
+    def __post_init__(self):
+        for name in ("stretch_max", "pressure_stop", "tol", "ds", "ds_max"):
+            value = float(getattr(self, name))
+            if not math.isfinite(value) or value <= 0:
+                raise ValueError(f"{name} must be a finite number > 0, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, value)
+        if self.stretch_max <= 1.0:
+            raise ValueError(f"stretch_max must exceed 1 (the reference state), got {self.stretch_max!r}")
+        object.__setattr__(self, "stretch_values", tuple(float(v) for v in self.stretch_values))
+        for name in ("adapt_every", "max_intervals", "max_steps", "profile_points"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, np.integer)) or value < (0 if name == "adapt_every" else 2):
+                raise ValueError(f"{name} must be an integer >= {0 if name == 'adapt_every' else 2}, got {value!r}")
+
+
+# ---------------------------------------------------------------------------- problems
+class DroploonProblems:
+    """The continuation problems of one scene, one per number of intervals (cached).
+
+    The residual is F(u, p, theta) with u the collocation unknowns, p = lambda_A and theta =
+    [mesh nodes, law parameters, rho, control weights of area control]; the target entry of
+    the BVP parameter vector is p.
+    """
+
+    def __init__(self, scene: Scene, discretisation: Discretisation, pressure_stop: float):
+        self.scene = scene
+        self.base = discretisation
+        self.pressure_stop = pressure_stop
+        self._problems = {}
+
+    def discretised(self, nodes) -> Discretised:
+        nodes = np.asarray(nodes, dtype=float)
+        return Discretised(self.scene, self.base.with_mesh(nodes), nodes)
+
+    def theta(self, discretised: Discretised) -> np.ndarray:
+        return discretised.theta("area_stretch", 1.0)[:-1]
+
+    def nodes(self, theta: np.ndarray) -> np.ndarray:
+        n_intervals = len(theta) - (self.scene.model.parameter_vector().size + 1 + 3) - 1
+        return theta[: n_intervals + 1]
+
+    def problem(self, intervals: int) -> Problem:
+        if intervals not in self._problems:
+            self._problems[intervals] = self._build(intervals)
+        return self._problems[intervals]
+
+    def _build(self, intervals: int) -> Problem:
+        d = self.base
+        from .collocation import compiled_bvp
+
+        bvp = compiled_bvp(self.scene.model, intervals, d.degree, d.scheme)
+        u = ca.SX.sym("u", bvp.size)
+        p = ca.SX.sym("lambda_A")
+        theta = ca.SX.sym("theta", bvp.theta_size - 1)
+        full = ca.vertcat(theta, p)
+        outputs = bvp.outputs(u, full)
+        residual = ca.Function("droploon", [u, p, theta], [bvp.residual(u, full)])
+        scalar = lambda name, expr: ca.Function(name, [u, p, theta], [expr])
+        monitors = {
+            "pressure": scalar("pressure", outputs[2]),
+            "volume_stretch": scalar("volume_stretch", outputs[1]),
+            "apex_stress": scalar("apex_stress", outputs[3]),
+        }
+        events = {
+            "pressure_low": scalar("pressure_low", outputs[2] - self.pressure_stop),
+            # the apex stress is ~ DeltaP_hat R near the critical stretch: stop only well below
+            "apex_stress_low": scalar("apex_stress_low", outputs[3] - 0.1 * self.pressure_stop),
+        }
+        return Problem(residual, monitors=monitors, events=events, name=f"droploon N={intervals}")
+
+
+# ---------------------------------------------------------------------------- hooks
+class _MeshController:
+    """Point callback (error estimate) and mesh adaptation for one branch."""
+
+    def __init__(self, problems: DroploonProblems, settings: BranchSettings, progress=None):
+        self.problems = problems
+        self.settings = settings
+        self.last_error = 0.0
+        self.progress = progress
+
+    #: relative part of the apex-stress tolerance (the apex is reported and must keep its sign)
+    apex_rtol = 1e-4
+
+    def _worst(self, errors: dict, apex_stress: float) -> float:
+        """Errors in units of their tolerances: DeltaP_hat (absolute tol), apex stress (tol + apex_rtol |apex|)."""
+        tol = self.settings.tol
+        return max(errors["pressure"] / tol, errors["apex_stress"] / (tol + self.apex_rtol * abs(apex_stress)))
+
+    def point_callback(self, u, p, theta):
+        disc = self.problems.discretised(self.problems.nodes(theta))
+        errors = estimate_errors_at(disc, u, p)
+        apex = disc.outputs(u, disc.theta("area_stretch", p))["apex_stress"]
+        self.last_error = self._worst(errors, apex)
+        if self.progress is not None:
+            self.progress(p)
+        return {
+            "error_estimate": errors["pressure"],
+            "apex_stress_error": errors["apex_stress"],
+            "volume_error": errors["volume_stretch"],
+            "intervals": float(len(disc.nodes) - 1),
+        }
+
+    def needs_adaptation(self, u, p, theta):
+        return not (self.last_error <= 1.0)
+
+    def adapt(self, u, p, tangent, theta):
+        problems, tol = self.problems, self.settings.tol
+        current = problems.discretised(problems.nodes(theta))
+        intervals = len(current.nodes) - 1
+        disc, w = current, u
+        for _ in range(8):
+            nodes = adapted_nodes(disc, w, intervals)
+            candidate = problems.discretised(nodes)
+            sol = solve_discretised(candidate, "area_stretch", p, prolongate(disc, w, candidate), tol=1e-11, max_iter=25)
+            if not sol.converged:
+                if intervals >= self.settings.max_intervals:
+                    return None
+                intervals = min(self.settings.max_intervals, int(math.ceil(1.5 * intervals)))
+                continue
+            error = self._worst(estimate_errors_at(candidate, sol.w, p), sol.apex_stress)
+            disc, w = candidate, sol.w
+            if error <= 1.0 or intervals >= self.settings.max_intervals:
+                break
+            intervals = min(self.settings.max_intervals, int(math.ceil(1.5 * intervals)))
+        self.last_error = 0.0
+        tangent_u = prolongate(current, tangent[:-1], disc)
+        return problems.problem(len(disc.nodes) - 1), w, tangent_u, problems.theta(disc)
+
+
+# ---------------------------------------------------------------------------- result
+@dataclass
+class Trace:
+    """A traced droploon branch: the dataset and the raw engine branches.
+
+    Attributes
+    ----------
+    dataset : xarray.Dataset
+        Dimension ``point`` (ordered by increasing lambda_A from the deflation end to the
+        inflation end) and ``s0`` for the profiles; see :func:`branch_dataset`.
+    inflation, deflation : continuation.Branch
+        The two engine branches from the reference state (deflation may be None).
+    """
+
+    scene: Scene
+    settings: BranchSettings
+    dataset: xr.Dataset
+    inflation: object
+    deflation: object = None
+    elapsed: float = 0.0
+
+    @property
+    def special_points(self) -> list:
+        labels = self.dataset["special"].values
+        return [(str(lbl), float(self.dataset.area_stretch[i]), float(self.dataset.pressure[i])) for i, lbl in enumerate(labels) if lbl]
+
+    def summary(self) -> str:
+        ds = self.dataset
+        lines = [
+            f"{self.scene.model.name} alpha={self.scene.model.alpha:g} rho={self.scene.capillary_ratio:g}: "
+            f"{ds.sizes['point']} points in {self.elapsed:.2f} s, lambda_A in [{float(ds.area_stretch.min()):.6g}, "
+            f"{float(ds.area_stretch.max()):.6g}], max error estimate {float(ds.error_estimate.max()):.1e}",
+        ]
+        for label, area, pressure in self.special_points:
+            lines.append(f"  {label:<28s} lambda_A = {area:.10f}  DeltaP_hat = {pressure:.10f}")
+        if "critical_area_stretch" in ds.attrs:
+            lines.append(
+                f"  critical stretch (DeltaP_hat -> 0): lambda_A,c = {ds.attrs['critical_area_stretch']:.10f} "
+                f"+- {ds.attrs['critical_area_stretch_error']:.1e}"
+            )
+        lines.append(f"  inflation: {ds.attrs['inflation_stop_reason']} ({ds.attrs['inflation_stop_message']})")
+        if self.deflation is not None:
+            lines.append(f"  deflation: {ds.attrs['deflation_stop_reason']} ({ds.attrs['deflation_stop_message']})")
+        return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------- tracing
+def _options(settings: BranchSettings, controller: _MeshController, direction: int, flat: float) -> ContinuationOptions:
+    targets = tuple(v for v in settings.stretch_values if (v - 1.0) * direction > 0)
+    common = dict(
+        ds=settings.ds,
+        ds_max=settings.ds_max,
+        ds_min=1e-10,
+        max_steps=settings.max_steps,
+        newton_tol=1e-9,
+        newton_step_tol=1e-9,
+        fold_monitors=("pressure", "volume_stretch"),
+        p_targets=targets,
+        adapt=controller.adapt,
+        adapt_every=settings.adapt_every,
+        needs_adaptation=controller.needs_adaptation,
+        point_callback=controller.point_callback,
+        permc_spec="NATURAL",
+    )
+    if direction > 0:
+        return ContinuationOptions(p_max=settings.stretch_max, **common)
+    pressure_targets = [v for v in (1e-2, 1e-3, 1e-4, 1e-5) if v > 3 * settings.pressure_stop]
+    return ContinuationOptions(
+        p_min=flat * (1.0 + 1e-9),
+        stop_events={"pressure_low", "apex_stress_low"},
+        monitor_targets={"pressure": pressure_targets},
+        **common,
+    )
+
+
+def trace(
+    scene: Scene,
+    *,
+    stretch_max: float = 4.0,
+    deflate: bool = True,
+    stretch_values=(),
+    pressure_stop: float = 1e-6,
+    tol: float = 1e-8,
+    discretisation: Discretisation = None,
+    progress: bool = False,
+    **settings,
+) -> Trace:
+    """Trace the pressure-deformation branch of a droploon through its reference state.
+
+    Parameters
+    ----------
+    scene : Scene
+    stretch_max : float
+        End of inflation (lambda_A, default 4).
+    deflate : bool
+        Also deflate down to the critical stretch (default True).
+    stretch_values : sequence of float
+        lambda_A values inserted as exact points.
+    pressure_stop : float
+        Deflation ends at DeltaP_hat = pressure_stop (> 0); the critical stretch (DeltaP_hat = 0)
+        is then extrapolated from the exact points DeltaP_hat in {1e-3, 1e-4, 1e-5, pressure_stop}.
+    tol : float
+        Tolerance on the error estimate of DeltaP_hat at every point (mesh adaptation).
+    discretisation : Discretisation, optional
+        Starting discretisation (default :data:`shells.DEFAULT_DISCRETISATION`).
+    progress : bool
+        Show a progress bar (tqdm) over lambda_A.
+    **settings
+        Further :class:`BranchSettings` fields (ds, ds_max, adapt_every, max_intervals, ...).
+
+    Returns
+    -------
+    Trace
+        Never raises for numerical failure: each branch end has a stop reason.
+    """
+    settings = BranchSettings(
+        stretch_max=stretch_max, deflate=deflate, stretch_values=tuple(stretch_values),
+        pressure_stop=pressure_stop, tol=tol, **settings,
+    )
+    started = time.perf_counter()
+    base = discretisation or DEFAULT_DISCRETISATION
+    problems = DroploonProblems(scene, base, settings.pressure_stop)
+    start = Discretised(scene, base)
+    u0 = start.guess(1.0)
+    flat = scene.reference.flat_area_stretch
+    branches = {}
+    bar = _progress_bar(progress, settings)
+    for direction, name in ((+1, "inflation"), (-1, "deflation")):
+        if direction < 0 and not settings.deflate:
+            continue
+        controller = _MeshController(problems, settings, bar.update if bar else None)
+        options = _options(settings, controller, direction, flat)
+        branches[name] = continuation(
+            problems.problem(len(start.nodes) - 1), u0, 1.0, options, theta=problems.theta(start), direction=direction
+        )
+    if bar:
+        bar.close()
+    from .branch_data import branch_dataset
+
+    dataset = branch_dataset(scene, settings, problems, branches)
+    return Trace(scene, settings, dataset, branches["inflation"], branches.get("deflation"), time.perf_counter() - started)
+
+
+def _progress_bar(progress, settings):
+    if not progress:
+        return None
+    from tqdm.auto import tqdm
+
+    class _Bar:
+        def __init__(self):
+            self.bar = tqdm(total=1000, desc="tracing", unit="‰", leave=False)
+            self.position = 0
+
+        def update(self, area_stretch):
+            # inflation fills the first half, deflation the second
+            if area_stretch >= 1.0:
+                frac = 0.5 * min(1.0, math.log(area_stretch) / math.log(settings.stretch_max))
+            else:
+                frac = 0.5 + 0.5 * min(1.0, (1.0 - area_stretch) / 0.8)
+            new = int(1000 * frac)
+            if new > self.position:
+                self.bar.update(new - self.position)
+                self.position = new
+
+        def close(self):
+            self.bar.close()
+
+    return _Bar()

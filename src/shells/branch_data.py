@@ -1,0 +1,176 @@
+"""The xarray.Dataset of a traced droploon branch (dimensions ``point`` and ``s0``)."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import xarray as xr
+
+from .mesh import graded_mesh
+from .profile import PROFILE_DESCRIPTIONS, PROFILE_UNITS, profile_on_grid
+
+__all__ = ["branch_dataset", "critical_extrapolation"]
+
+PROFILE_VARIABLES = ("r", "z", "psi", "lambda_s", "lambda_phi", "sigma_s", "sigma_phi")
+SPECIAL_NAMES = {
+    "fold:pressure": "pressure_fold",
+    "fold:volume_stretch": "volume_fold",
+    "fold:p": "area_fold",
+    "event:pressure_low": "pressure_stop",
+    "event:apex_stress_low": "apex_stress_stop",
+    "bound:p_max": "stretch_max",
+    "bound:p_min": "flat_disc_bound",
+    "branch_point:branch_point": "branch_point",
+}
+
+
+def _points(branches: dict) -> list:
+    """(branch name, index, point) ordered by increasing lambda_A: deflation reversed, then inflation."""
+    ordered = []
+    if "deflation" in branches:
+        defl = branches["deflation"].points
+        ordered += [("deflation", i, defl[i]) for i in range(len(defl) - 1, 0, -1)]
+    infl = branches["inflation"].points
+    ordered += [("inflation", i, pt) for i, pt in enumerate(infl)]
+    return ordered
+
+
+def _label(point, pressure_neighbours) -> str:
+    special = point.special
+    if not special:
+        return ""
+    name = SPECIAL_NAMES.get(special)
+    if name == "pressure_fold":
+        lo, hi = pressure_neighbours
+        return "pressure_maximum" if point.monitors["pressure"] >= max(lo, hi) else "pressure_minimum"
+    if name is not None:
+        return name
+    if special.startswith("target:"):
+        return special[len("target:"):].replace("p=", "area_stretch=")
+    return special
+
+
+def _derivatives(problems, point):
+    """dDeltaP/ds and dV/ds along the tangent (any common scale)."""
+    disc = problems.discretised(problems.nodes(point.theta))
+    bvp = disc.bvp
+    t_u = point.tangent[:-1]
+    full = np.concatenate([point.theta, [point.p]])
+    jac = np.asarray(bvp.outputs_jacobian(point.u, full).full())  # rows: A/A0, V/V0, P, apex
+    return float(jac[2] @ t_u), float(jac[1] @ t_u)
+
+
+def critical_extrapolation(pressures, areas, area_errors):
+    """lambda_A at DeltaP_hat = 0 from points near it: quadratic (or linear) extrapolation in DeltaP_hat.
+
+    Returns (value, error estimate): the error is the difference between the extrapolations
+    of the two highest degrees plus the largest discretisation error of the points used.
+    """
+    order = np.argsort(pressures)
+    p, a = np.asarray(pressures)[order][:3], np.asarray(areas)[order][:3]
+    if len(p) < 2:
+        return float("nan"), float("nan")
+    linear = np.polyval(np.polyfit(p[:2], a[:2], 1), 0.0)
+    if len(p) >= 3:
+        quadratic = np.polyval(np.polyfit(p, a, 2), 0.0)
+        return float(quadratic), float(abs(quadratic - linear) + np.max(area_errors))
+    return float(linear), float(abs(a[0] - linear) + np.max(area_errors))
+
+
+def branch_dataset(scene, settings, problems, branches: dict) -> xr.Dataset:
+    from droploon import __version__
+
+    ordered = _points(branches)
+    n = len(ordered)
+    area = np.array([pt.p for _, _, pt in ordered])
+    pressure = np.array([pt.monitors["pressure"] for _, _, pt in ordered])
+    volume = np.array([pt.monitors["volume_stretch"] for _, _, pt in ordered])
+    apex = np.array([pt.monitors["apex_stress"] for _, _, pt in ordered])
+    error = np.array([pt.callback_values.get("error_estimate", np.nan) for _, _, pt in ordered])
+    intervals = np.array([pt.callback_values.get("intervals", len(problems.nodes(pt.theta)) - 1) for _, _, pt in ordered], dtype=int)
+    vol_sign = np.array([pt.det_sign_monitors.get("volume_stretch", 0) for _, _, pt in ordered])
+    derivs = np.array([_derivatives(problems, pt) for _, _, pt in ordered])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        stiffness = derivs[:, 0] / derivs[:, 1]  # dDeltaP_hat / d(V/V0) along the branch
+    reference_index = next(i for i, (name, idx, _) in enumerate(ordered) if name == "inflation" and idx == 0)
+    stable_volume = vol_sign == vol_sign[reference_index]
+    stable_pressure = stable_volume & (stiffness > 0)
+    labels = []
+    for i, (_, _, pt) in enumerate(ordered):
+        lo = pressure[max(i - 1, 0)]
+        hi = pressure[min(i + 1, n - 1)]
+        labels.append(_label(pt, (lo, hi)))
+    labels[reference_index] = labels[reference_index] or "reference"
+    branch_name = np.array([name for name, _, _ in ordered])
+
+    # profiles on a common s0 grid (graded towards the rim)
+    ref = scene.reference
+    t_grid = graded_mesh(settings.profile_points - 1, ref.rho, ref.length)
+    profiles = {name: np.empty((n, len(t_grid))) for name in PROFILE_VARIABLES}
+    for i, (_, _, pt) in enumerate(ordered):
+        disc = problems.discretised(problems.nodes(pt.theta))
+        values = profile_on_grid(disc, pt.u, t_grid)
+        for name in PROFILE_VARIABLES:
+            profiles[name][i] = values[name]
+
+    data_vars = {
+        "pressure": ("point", pressure, {"long_name": "normalised pressure DeltaP R0 / (2 gamma0)", "units": "1"}),
+        "volume_stretch": ("point", volume, {"long_name": "V/V0", "units": "1"}),
+        "apex_stress": ("point", apex, {"long_name": "meridional tension at the apex", "units": "gamma0"}),
+        "error_estimate": ("point", error, {"long_name": "a posteriori error estimate of pressure (|P(N) - P(2N)|)", "units": "1"}),
+        "intervals": ("point", intervals, {"long_name": "mesh intervals of the point"}),
+        "pressure_volume_slope": ("point", stiffness, {"long_name": "dDeltaP_hat/d(V/V0) along the branch"}),
+        "stable_pressure_control": ("point", stable_pressure.astype(np.int8), {"long_name": "stable under pressure control (axisymmetric)", "flag_values": "0 1"}),
+        "stable_volume_control": ("point", stable_volume.astype(np.int8), {"long_name": "stable under volume control (axisymmetric)", "flag_values": "0 1"}),
+        "special": ("point", np.array(labels, dtype=object), {"long_name": "special point label ('' for regular points)"}),
+        "branch": ("point", branch_name.astype(object), {"long_name": "inflation or deflation from the reference state"}),
+    }
+    for name in PROFILE_VARIABLES:
+        data_vars[name] = (("point", "s0"), profiles[name], {"units": PROFILE_UNITS[name], "long_name": PROFILE_DESCRIPTIONS[name]})
+    coords = {
+        "area_stretch": ("point", area, {"long_name": "lambda_A = A/A0", "units": "1"}),
+        "s0": ("s0", ref.length * t_grid, {"long_name": "undeformed arclength from the apex", "units": "R0"}),
+    }
+    ds = xr.Dataset(data_vars, coords=coords)
+    ds.attrs.update(scene.attrs())
+    disc_attrs = problems.base.attrs()
+    ds.attrs.update({f"discretisation_{k}": v for k, v in disc_attrs.items()})
+    ds.attrs.update(
+        tolerance_pressure_error=settings.tol,
+        pressure_stop=settings.pressure_stop,
+        stretch_max=settings.stretch_max,
+        package_version=__version__,
+        stability_note="axisymmetric perturbations only; non-axisymmetric wrinkling/buckling is not modelled",
+        special_points=json.dumps([{"label": labels[i], "area_stretch": float(area[i]), "pressure": float(pressure[i])} for i in range(n) if labels[i]]),
+    )
+    for name, br in branches.items():
+        ds.attrs[f"{name}_stop_reason"] = str(br.stop_reason)
+        ds.attrs[f"{name}_stop_message"] = br.stop_message
+        ds.attrs[f"{name}_steps"] = len(br.points)
+    _add_critical(ds, branches, derivs, ordered)
+    return ds
+
+
+def _add_critical(ds, branches, derivs, ordered):
+    if "deflation" not in branches:
+        return
+    defl = branches["deflation"]
+    if str(defl.stop_reason) != "event" or not defl.points or defl.points[-1].special != "event:pressure_low":
+        ds.attrs["critical_area_stretch"] = float("nan")
+        ds.attrs["critical_area_stretch_error"] = float("nan")
+        ds.attrs["critical_note"] = f"deflation did not reach DeltaP_hat = pressure_stop: {defl.stop_reason} ({defl.stop_message})"
+        return
+    picks = [i for i, (name, _, pt) in enumerate(ordered) if name == "deflation" and (pt.special.startswith("target:pressure") or pt.special == "event:pressure_low")]
+    pressures = ds.pressure.values[picks]
+    areas = ds.area_stretch.values[picks]
+    # discretisation error of lambda_A at fixed pressure: dP error / |dP/dlambda_A| (from the tangent)
+    tangents = [ordered[i][2].tangent for i in picks]
+    dp_dlambda = np.array([abs(derivs[i, 0] / t[-1]) if t[-1] != 0 else np.inf for i, t in zip(picks, tangents)])
+    area_errors = np.nan_to_num(ds.error_estimate.values[picks] / dp_dlambda, nan=np.inf)
+    value, error = critical_extrapolation(pressures, areas, area_errors)
+    ds.attrs["critical_area_stretch"] = value
+    ds.attrs["critical_area_stretch_error"] = error
+    ds.attrs["critical_note"] = (
+        "lambda_A at DeltaP_hat = 0 by quadratic extrapolation in DeltaP_hat from the exact points "
+        + ", ".join(f"{p:.0e}" for p in sorted(pressures, reverse=True))
+    )
