@@ -10,11 +10,20 @@
 ! sphere minus a cap, undeformed arclength s0 in [0, L0], L0 = pi -
 ! asin(rho), r0 = sin(s0).  AUTO's time t in [0,1] is s0/L0.
 !
-! State (NDIM = 5)
+! Two formulations, selected by NDIM in the constants file:
+!   NDIM = 5, NBC = 5, NINT = 2  area and volume as AUTO integral conditions
+!   NDIM = 7, NBC = 9, NINT = 0  area and volume as extra ODE states
+! The second is far more accurate at equal NTST (see README.md): AUTO
+! integrates integral conditions with Newton-Cotes weights on NCOL+1
+! equally spaced nodes per interval, which caps the order.
+!
+! State
 !   U(1) = r        U(2) = z        U(3) = psi (tangent angle, 0 at apex)
 !   U(4) = sigma_s  (meridional tension)
 !   U(5) = s0       (undeformed arclength; FUNC has no explicit t, so
 !                    s0 is carried as a state with ds0/dt = L0, s0(0)=0)
+!   U(6) = a(s0) = 2 pi int_0^s0 r ls ds0            (NDIM = 7 only)
+!   U(7) = v(s0) = pi int_0^s0 r^2 ls sin(psi) ds0   (NDIM = 7 only)
 !
 ! Parameters (NPAR = 7)
 !   PAR(1) = lambda_A = A/A0   prescribed area stretch (continuation)
@@ -46,13 +55,14 @@
 ! lp = ls (isotropy), sin(psi)/r -> dpsi/ds = P/sigma_s, and
 ! (sigma_phi - sigma_s)/r -> 0.
 !
-! BCs (NBC = 5): r(0) = z(0) = psi(0) = s0(0) = 0, r(1) = rho.
-! Integral conditions (NINT = 2):
+! BCs: r(0) = z(0) = psi(0) = s0(0) = 0, r(1) = rho, and for NDIM = 7
+! also a(0) = v(0) = 0, a(1) = A0 lambda_A, v(1) = V0 PAR(5).
+! Integral conditions (NDIM = 5, NINT = 2):
 !   int_0^1 L0 2 pi r ls dt            = A0 lambda_A,  A0 = 2 pi (1 + c)
 !   int_0^1 L0 pi r^2 ls sin(psi) dt   = V0 PAR(5),    V0 = pi (2+3c-c^3)/3
-! with c = sqrt(1 - rho^2).  Free parameters: NBC+NINT-NDIM+1 = 3, i.e.
-! ICP = [1, 2, 5] (lambda_A, P, V/V0); PAR(6), PAR(7) may be appended to
-! ICP as monitored (overspecified) parameters.
+! with c = sqrt(1 - rho^2).  Free parameters: NBC+NINT-NDIM+1 = 3 in both
+! formulations, i.e. ICP = [1, 2, 5] (lambda_A, P, V/V0); PAR(6), PAR(7)
+! may be appended to ICP as monitored (overspecified) parameters.
 !
 ! Starting solution (STPNT, IRS=0): the exact reference state at
 ! lambda_A = 1: r = sin s0, z = 1 - cos s0, psi = s0, sigma_s = 1, P = 1,
@@ -220,17 +230,49 @@ SUBROUTINE FUNC(NDIM,U,ICP,PAR,IJAC,F,DFDU,DFDP)
   DOUBLE PRECISION, INTENT(INOUT) :: DFDU(NDIM,NDIM), DFDP(NDIM,*)
   DOUBLE PRECISION L0, DL0, A0, DA0, V0, DV0, LS, DLS(7), G(5), DG(5,7)
 
+  DOUBLE PRECISION, PARAMETER :: PI = 3.14159265358979323846264338327950288D0
+  DOUBLE PRECISION R, SPS, CPS, GA, GV, DGA(7), DGV(7)
+
   CALL DRL_GEOM(PAR(4), L0, DL0, A0, DA0, V0, DV0)
   CALL DRL_LOCAL(U, PAR(2), PAR(3), IJAC /= 0, LS, DLS, G, DG)
   F(1:5) = L0*G
+  R = 0.D0; SPS = 0.D0; CPS = 0.D0; GA = 0.D0; GV = 0.D0
+  IF (NDIM >= 7) THEN
+     ! area and volume densities per unit s0, and their derivatives
+     R = U(1)
+     SPS = SIN(U(3))
+     CPS = COS(U(3))
+     GA = 2.D0*PI*R*LS
+     GV = PI*R**2*LS*SPS
+     F(6) = L0*GA
+     F(7) = L0*GV
+  END IF
 
   IF (IJAC == 0) RETURN
+  IF (NDIM > 5) DFDU(:,:) = 0.D0
   DFDU(1:5,1:5) = L0*DG(:,1:5)
+  IF (NDIM >= 7) THEN
+     DGA = 2.D0*PI*R*DLS
+     DGA(1) = DGA(1) + 2.D0*PI*LS
+     DGV = PI*R**2*SPS*DLS
+     DGV(1) = DGV(1) + 2.D0*PI*R*LS*SPS
+     DGV(3) = DGV(3) + PI*R**2*LS*CPS
+     DFDU(6,1:5) = L0*DGA(1:5)
+     DFDU(7,1:5) = L0*DGV(1:5)
+  END IF
   IF (IJAC == 1) RETURN
-  DFDP(1:5,1:7) = 0.D0
+  DFDP(1:NDIM,1:7) = 0.D0
   DFDP(1:5,2) = L0*DG(:,6)
   DFDP(1:5,3) = L0*DG(:,7)
   DFDP(1:5,4) = DL0*G
+  IF (NDIM >= 7) THEN
+     DFDP(6,2) = L0*DGA(6)
+     DFDP(6,3) = L0*DGA(7)
+     DFDP(6,4) = DL0*GA
+     DFDP(7,2) = L0*DGV(6)
+     DFDP(7,3) = L0*DGV(7)
+     DFDP(7,4) = DL0*GV
+  END IF
 END SUBROUTINE FUNC
 
 !----------------------------------------------------------------------
@@ -241,6 +283,7 @@ SUBROUTINE STPNT(NDIM,U,PAR,T)
   DOUBLE PRECISION, INTENT(IN) :: T
   DOUBLE PRECISION, SAVE :: ALPHA = 1.D0, RHO = 0.5D0
   LOGICAL, SAVE :: FIRST = .TRUE.
+  DOUBLE PRECISION, PARAMETER :: PI = 3.14159265358979323846264338327950288D0
   DOUBLE PRECISION L0, DL0, A0, DA0, V0, DV0, S0
   INTEGER IOS
 
@@ -269,6 +312,10 @@ SUBROUTINE STPNT(NDIM,U,PAR,T)
   U(3) = S0
   U(4) = 1.D0
   U(5) = S0
+  IF (NDIM >= 7) THEN
+     U(6) = 2.D0*PI*(1.D0 - COS(S0))
+     U(7) = PI*(2.D0/3.D0 - COS(S0) + COS(S0)**3/3.D0)
+  END IF
 END SUBROUTINE STPNT
 
 !----------------------------------------------------------------------
@@ -278,23 +325,43 @@ SUBROUTINE BCND(NDIM,PAR,ICP,NBC,U0,U1,FB,IJAC,DBC)
   DOUBLE PRECISION, INTENT(IN) :: PAR(*), U0(NDIM), U1(NDIM)
   DOUBLE PRECISION, INTENT(OUT) :: FB(NBC)
   DOUBLE PRECISION, INTENT(INOUT) :: DBC(NBC,*)
+  DOUBLE PRECISION L0, DL0, A0, DA0, V0, DV0
 
   FB(1) = U0(1)
   FB(2) = U0(2)
   FB(3) = U0(3)
   FB(4) = U0(5)
   FB(5) = U1(1) - PAR(4)
+  IF (NDIM >= 7) THEN
+     CALL DRL_GEOM(PAR(4), L0, DL0, A0, DA0, V0, DV0)
+     FB(6) = U0(6)
+     FB(7) = U0(7)
+     FB(8) = U1(6) - A0*PAR(1)
+     FB(9) = U1(7) - V0*PAR(5)
+  END IF
 
   IF (IJAC == 0) RETURN
-  DBC(1:5,1:2*NDIM) = 0.D0
+  DBC(1:NBC,1:2*NDIM) = 0.D0
   DBC(1,1) = 1.D0
   DBC(2,2) = 1.D0
   DBC(3,3) = 1.D0
   DBC(4,5) = 1.D0
   DBC(5,NDIM+1) = 1.D0
+  IF (NDIM >= 7) THEN
+     DBC(6,6) = 1.D0
+     DBC(7,7) = 1.D0
+     DBC(8,NDIM+6) = 1.D0
+     DBC(9,NDIM+7) = 1.D0
+  END IF
   IF (IJAC == 1) RETURN
-  DBC(1:5,2*NDIM+1:2*NDIM+7) = 0.D0
+  DBC(1:NBC,2*NDIM+1:2*NDIM+7) = 0.D0
   DBC(5,2*NDIM+4) = -1.D0
+  IF (NDIM >= 7) THEN
+     DBC(8,2*NDIM+1) = -A0
+     DBC(8,2*NDIM+4) = -DA0*PAR(1)
+     DBC(9,2*NDIM+4) = -DV0*PAR(5)
+     DBC(9,2*NDIM+5) = -V0
+  END IF
 END SUBROUTINE BCND
 
 !----------------------------------------------------------------------
@@ -309,6 +376,7 @@ SUBROUTINE ICND(NDIM,PAR,ICP,NINT,U,UOLD,UDOT,UPOLD,FI,IJAC,DINT)
   DOUBLE PRECISION L0, DL0, A0, DA0, V0, DV0, LS, DLS(7), G(5), DG(5,7)
   DOUBLE PRECISION R, SPS, CPS
 
+  IF (NINT < 2) RETURN      ! NDIM = 7: area and volume are ODE states
   CALL DRL_GEOM(PAR(4), L0, DL0, A0, DA0, V0, DV0)
   CALL DRL_LOCAL(U, PAR(2), PAR(3), IJAC /= 0, LS, DLS, G, DG)
   R = U(1)

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import glob
+import itertools
 import json
 import math
 import os
@@ -60,6 +61,15 @@ INSTALL_HINT = (
 # AUTO's point-type codes in fort.7
 TYPE_NAMES = {0: "", 1: "BP", 2: "LP", 3: "HB", 4: "RG", -4: "UZ", 5: "LP", 6: "BP", 7: "PD",
               8: "TR", 9: "EP", -9: "MX"}
+
+# The two formulations of droploon.f90, selected by NDIM: area and volume as AUTO integral
+# conditions, or as extra ODE states with boundary conditions.
+FORMULATIONS = {
+    "integrals": {"NDIM": 5, "NBC": 5, "NINT": 2,
+                  "unames": {1: "r", 2: "z", 3: "psi", 4: "sigma_s", 5: "s0"}},
+    "states": {"NDIM": 7, "NBC": 9, "NINT": 0,
+               "unames": {1: "r", 2: "z", 3: "psi", 4: "sigma_s", 5: "s0", 6: "area", 7: "volume"}},
+}
 
 # Parameter indices in droploon.f90
 PAR_LAMBDA_A, PAR_P, PAR_ALPHA, PAR_RHO, PAR_VOLUME, PAR_SIGMA_APEX, PAR_SIGMA_MIN = 1, 2, 3, 4, 5, 6, 7
@@ -271,6 +281,7 @@ class RunResult:
     ntst: int
     ncol: int
     jac: int
+    formulation: str         # 'integrals' (NDIM=5, NINT=2) or 'states' (NDIM=7, NINT=0)
     uz: list                 # Point at each UZ (user) point, in order
     last: Point              # last converged point of the branch
     end_type: str            # type of AUTO's final point: UZ (UZSTOP), EP, MX (no convergence), ...
@@ -304,8 +315,9 @@ class AutoDroploon:
         self.base = read_constants()
         self._count = 0
 
-    def constants(self, **overrides) -> dict:
+    def constants(self, formulation: str = "states", **overrides) -> dict:
         c = dict(self.base)
+        c.update(FORMULATIONS[formulation])
         c.update(overrides)
         return c
 
@@ -332,6 +344,15 @@ class AutoDroploon:
 
     def run(self, consts: dict, alpha: float, rho: float, repeats: int = 3) -> RunResult:
         walls, autos, first = [], [], None
+        flipped = False
+        # AUTO picks the sign of the starting direction itself; DS > 0 is meant to increase
+        # lambda_A.  Check on a first run and flip DS if AUTO went the other way.
+        points, _, _, _, rundir = self.run_once(consts, alpha, rho)
+        lam = [p[f"PAR({PAR_LAMBDA_A})"] for p in points]
+        if len(lam) > 1 and (lam[1] - lam[0]) * consts["DS"] < 0:
+            consts = dict(consts, DS=-consts["DS"])
+            flipped = True
+        shutil.rmtree(rundir, ignore_errors=True)
         for _ in range(max(repeats, 1)):
             points, wall, auto_time, stdout, rundir = self.run_once(consts, alpha, rho)
             walls.append(wall)
@@ -353,30 +374,39 @@ class AutoDroploon:
                 note = line.split("NOTE:", 1)[1].strip()
                 notes[note] = notes.get(note, 0) + 1
         messages += [f"{n} (x{k}, fort.9)" for n, k in notes.items()]
+        if flipped:
+            messages.append("AUTO started in the opposite direction: the sign of DS was flipped")
         uz = [_to_point(p) for p in points if p["ty"] == "UZ"]
         # an MX line repeats the parameters of the last converged point: it is not a step
         converged = [p for p in points if p["ty"] != "MX"]
-        return RunResult(alpha, rho, consts["NTST"], consts["NCOL"], consts["JAC"], uz, _to_point(converged[-1]),
+        formulation = "states" if consts["NDIM"] >= 7 else "integrals"
+        return RunResult(alpha, rho, consts["NTST"], consts["NCOL"], consts["JAC"], formulation, uz,
+                         _to_point(converged[-1]),
                          points[-1]["ty"] or "regular", converged[-1]["pt"] - 1, newton_iterations(rundir / "fort.9"),
                          statistics.median(walls), walls, statistics.median(autos), messages)
 
     # ---- the two experiments ------------------------------------------------------------
     def inflate(self, alpha: float, rho: float, ntst: int = 40, ncol: int = 4, stretch_max: float = 2.0,
-                user_points=(1.5, 2.0), jac: int = 0, repeats: int = 3, **extra) -> RunResult:
+                user_points=(1.5, 2.0), jac: int = 0, repeats: int = 3, formulation: str = "states",
+                **extra) -> RunResult:
         """Continue from lambda_A = 1 up to stretch_max, with UZ output at user_points."""
         if stretch_max <= 1.0:
             raise ValueError("stretch_max must exceed 1 (use deflate for lambda_A < 1)")
         below = sorted({float(u) for u in user_points if 1.0 < u < stretch_max})
-        consts = self.constants(NTST=int(ntst), NCOL=int(ncol), JAC=int(jac), DS=abs(extra.pop("DS", self.base.get("DS", 0.01))),
+        dropped = [u for u in user_points if not 1.0 < u <= stretch_max]
+        if dropped:
+            print(f"warning: user points outside (1, stretch_max] ignored: {dropped}", file=sys.stderr)
+        consts = self.constants(formulation, NTST=int(ntst), NCOL=int(ncol), JAC=int(jac), DS=abs(extra.pop("DS", self.base.get("DS", 0.01))),
                                 UZR={PAR_LAMBDA_A: below} if below else {}, UZSTOP={PAR_LAMBDA_A: float(stretch_max)},
                                 **extra)
         consts.pop("RL0", None)
         return self.run(consts, alpha, rho, repeats)
 
     def deflate(self, alpha: float, rho: float, ntst: int = 40, ncol: int = 4, p_min: float = 1e-3,
-                lambda_min: float = 0.05, jac: int = 0, repeats: int = 1, nmx: int = 5000, **extra) -> RunResult:
+                lambda_min: float = 0.05, jac: int = 0, repeats: int = 1, nmx: int = 5000,
+                formulation: str = "states", **extra) -> RunResult:
         """Continue from lambda_A = 1 downwards until P <= p_min, lambda_A <= lambda_min or AUTO stops."""
-        consts = self.constants(NTST=int(ntst), NCOL=int(ncol), JAC=int(jac), DS=-abs(extra.pop("DS", self.base.get("DS", 0.01))),
+        consts = self.constants(formulation, NTST=int(ntst), NCOL=int(ncol), JAC=int(jac), DS=-abs(extra.pop("DS", self.base.get("DS", 0.01))),
                                 UZR={}, UZSTOP={PAR_P: float(p_min)}, RL0=float(lambda_min), NMX=int(nmx), **extra)
         return self.run(consts, alpha, rho, repeats)
 
@@ -390,33 +420,32 @@ def uz_at(result: RunResult, target: float) -> Point | None:
 
 
 def check_table(drv: AutoDroploon, ntsts=(10, 20, 40, 80), ncols=(3, 4, 5), jacs=(0, 1), repeats: int = 3,
-                stretch_max: float = 2.0):
+                stretch_max: float = 2.0, formulations=("integrals", "states")):
     rows = []
-    for jac in jacs:
-        for ntst in ntsts:
-            for ncol in ncols:
-                row = {"JAC": jac, "NTST": ntst, "NCOL": ncol}
-                for k, (alpha, rho, lam, p_ref) in enumerate(CHECKS):
-                    try:
-                        res = drv.inflate(alpha, rho, ntst, ncol, stretch_max, [lam], jac=jac, repeats=repeats)
-                    except RuntimeError as exc:  # report, do not abort the table
-                        row[f"case{k}"] = {"alpha": alpha, "error": str(exc).splitlines()[0]}
-                        continue
-                    p = uz_at(res, lam)
-                    row[f"case{k}"] = {
-                        "alpha": alpha, "rho": rho, "lambda_A": lam, "steps": res.steps, "newton": res.newton,
-                        "wall_time": res.wall_time, "auto_time": res.auto_time, "time_per_step": res.time_per_step,
-                        "lambda_A_uz": p.lambda_A if p else None, "P": p.P if p else None,
-                        "V_over_V0": p.V_over_V0 if p else None,
-                        "P_error": (p.P - p_ref) if p else None, "end": res.end_type,
-                    }
-                rows.append(row)
-                print(_row_text(row), flush=True)
+    for formulation, jac, ntst, ncol in itertools.product(formulations, jacs, ntsts, ncols):
+        row = {"formulation": formulation, "JAC": jac, "NTST": ntst, "NCOL": ncol}
+        for k, (alpha, rho, lam, p_ref) in enumerate(CHECKS):
+            try:
+                res = drv.inflate(alpha, rho, ntst, ncol, stretch_max, [lam], jac=jac, repeats=repeats,
+                                  formulation=formulation)
+            except RuntimeError as exc:  # report, do not abort the table
+                row[f"case{k}"] = {"alpha": alpha, "error": str(exc).splitlines()[0]}
+                continue
+            p = uz_at(res, lam)
+            row[f"case{k}"] = {
+                "alpha": alpha, "rho": rho, "lambda_A": lam, "steps": res.steps, "newton": res.newton,
+                "wall_time": res.wall_time, "auto_time": res.auto_time, "time_per_step": res.time_per_step,
+                "lambda_A_uz": p.lambda_A if p else None, "P": p.P if p else None,
+                "V_over_V0": p.V_over_V0 if p else None,
+                "P_error": (p.P - p_ref) if p else None, "end": res.end_type, "messages": res.messages,
+            }
+        rows.append(row)
+        print(_row_text(row), flush=True)
     return rows
 
 
 def _row_text(row) -> str:
-    parts = [f"JAC={row['JAC']} NTST={row['NTST']:3d} NCOL={row['NCOL']}"]
+    parts = [f"{row['formulation']:9s} JAC={row['JAC']} NTST={row['NTST']:3d} NCOL={row['NCOL']}"]
     for k in range(len(CHECKS)):
         c = row.get(f"case{k}", {})
         if "error" in c or not c:
@@ -429,9 +458,9 @@ def _row_text(row) -> str:
 
 
 def markdown_table(rows) -> str:
-    head = ("| JAC | NTST | NCOL | steps (a=1 / a=10) | wall time per run, ms (a=1 / a=10) | "
+    head = ("| area/volume | JAC | NTST | NCOL | steps (a=1 / a=10) | wall time per run, ms (a=1 / a=10) | "
             "ms per step (a=1 / a=10) | P error at a=1, lA=1.5 | P error at a=10, lA=2 |\n"
-            "|---|---|---|---|---|---|---|---|\n")
+            "|---|---|---|---|---|---|---|---|---|\n")
     lines = []
     for r in rows:
         c0, c1 = r.get("case0", {}), r.get("case1", {})
@@ -440,7 +469,7 @@ def markdown_table(rows) -> str:
             v = c.get(key)
             return "fail" if v is None else fmt.format(v)
 
-        lines.append(f"| {r['JAC']} | {r['NTST']} | {r['NCOL']} | {g(c0, 'steps', '{}')} / {g(c1, 'steps', '{}')} | "
+        lines.append(f"| {r['formulation']} | {r['JAC']} | {r['NTST']} | {r['NCOL']} | {g(c0, 'steps', '{}')} / {g(c1, 'steps', '{}')} | "
                      f"{_ms(c0)} / {_ms(c1)} | "
                      f"{_ms(c0, 'time_per_step', 2)} / {_ms(c1, 'time_per_step', 2)} | "
                      f"{g(c0, 'P_error', '{:+.1e}')} | {g(c1, 'P_error', '{:+.1e}')} |")
@@ -453,7 +482,8 @@ def _ms(c, key="wall_time", digits=1) -> str:
 
 
 def _print_run(res: RunResult, what: str):
-    print(f"{what}: alpha={res.alpha:g} rho={res.rho:g} NTST={res.ntst} NCOL={res.ncol} JAC={res.jac}")
+    print(f"{what}: alpha={res.alpha:g} rho={res.rho:g} NTST={res.ntst} NCOL={res.ncol} JAC={res.jac} "
+          f"area/volume as {res.formulation}")
     for p in res.uz:
         print(f"  UZ  lambda_A={p.lambda_A:.16g}  P={p.P:.16g}  V/V0={p.V_over_V0:.16g}")
     p = res.last
@@ -505,6 +535,8 @@ def main(argv=None) -> int:
     common.add_argument("--ntst", type=int, default=40)
     common.add_argument("--ncol", type=int, default=4)
     common.add_argument("--jac", type=int, choices=(0, 1), default=0, help="0: AUTO's finite differences, 1: analytic")
+    common.add_argument("--formulation", choices=tuple(FORMULATIONS), default="states",
+                        help="area and volume as ODE 'states' (NDIM=7, default) or AUTO 'integrals' (NDIM=5)")
     common.add_argument("--repeats", type=int, default=3)
     common.add_argument("--threads", type=int, default=1, help="OMP_NUM_THREADS for AUTO (default 1)")
     common.add_argument("--build-dir", default=None, help="where to compile and run (default: a temp dir)")
@@ -520,6 +552,7 @@ def main(argv=None) -> int:
     pc.add_argument("--ntsts", type=int, nargs="*", default=[10, 20, 40, 80])
     pc.add_argument("--ncols", type=int, nargs="*", default=[3, 4, 5])
     pc.add_argument("--jacs", type=int, nargs="*", default=[0, 1])
+    pc.add_argument("--formulations", nargs="*", choices=tuple(FORMULATIONS), default=list(FORMULATIONS))
     pc.add_argument("--no-deflate", action="store_true")
     pc.add_argument("--p-min", type=float, default=1e-9)
     pc.add_argument("--lambda-min", type=float, default=0.05)
@@ -538,16 +571,17 @@ def main(argv=None) -> int:
     out = {"auto": asdict(auto)}
     try:
         if args.cmd == "inflate":
-            res = drv.inflate(args.alpha, args.rho, args.ntst, args.ncol, args.stretch_max, args.uz, args.jac, args.repeats)
+            res = drv.inflate(args.alpha, args.rho, args.ntst, args.ncol, args.stretch_max, args.uz, args.jac, args.repeats,
+                              formulation=args.formulation)
             _print_run(res, "inflation")
             out["inflate"] = asdict(res)
         elif args.cmd == "deflate":
             res = drv.deflate(args.alpha, args.rho, args.ntst, args.ncol, args.p_min, args.lambda_min, args.jac,
-                              args.repeats)
+                              args.repeats, formulation=args.formulation)
             _print_deflation(res, args.p_min, args.lambda_min)
             out["deflate"] = asdict(res)
         else:
-            rows = check_table(drv, args.ntsts, args.ncols, args.jacs, args.repeats)
+            rows = check_table(drv, args.ntsts, args.ncols, args.jacs, args.repeats, formulations=args.formulations)
             print()
             print(markdown_table(rows))
             out["check"] = rows
@@ -555,7 +589,7 @@ def main(argv=None) -> int:
                 out["deflate"] = []
                 for alpha, rho, _, _ in CHECKS:
                     res = drv.deflate(alpha, rho, args.ntst, args.ncol, args.p_min, args.lambda_min, jac=args.jac,
-                                      repeats=args.repeats)
+                                      repeats=args.repeats, formulation=args.formulation)
                     _print_deflation(res, args.p_min, args.lambda_min)
                     out["deflate"].append(asdict(res))
     finally:

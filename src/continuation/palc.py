@@ -320,6 +320,15 @@ class _Tracer:
                     clock = time.perf_counter()
                     locations = self.special_points(state, new, ds_used)
                     self.timing["location"] += time.perf_counter() - clock
+                    failed = [loc for loc in locations if not loc.located]
+                    if failed and ds_used * options.ds_shrink >= options.ds_min:
+                        # a special point inside the step could not be located: the step may
+                        # have crossed a singular point or jumped; retry with a shorter step
+                        self.statistics["rejected_location"] = self.statistics.get("rejected_location", 0) + 1
+                        self.statistics["retries"] += 1
+                        n_steps -= 1
+                        ds = ds_used * options.ds_shrink
+                        continue
                     for location in locations:
                         reason = self.record_special(location)
                         if reason is not None:

@@ -58,6 +58,45 @@ def cmd_solve(args) -> int:
     return 0
 
 
+def cmd_trace(args) -> int:
+    import time
+
+    import shells
+
+    scene = make_scene(args)
+    started = time.perf_counter()
+    result = shells.trace(
+        scene,
+        stretch_max=args.stretch_max,
+        deflate=not args.no_deflate,
+        stretch_values=args.stretch_values or (),
+        pressure_stop=args.pressure_stop,
+        tol=args.tol,
+        discretisation=shells.Discretisation(args.intervals, args.degree),
+        progress=not args.quiet,
+    )
+    print(result.summary())
+    print(f"total time {time.perf_counter() - started:.2f} s")
+    result.dataset.to_netcdf(args.out)
+    print(f"branch written to {args.out}")
+    if args.plot:
+        from figures import plot_branch
+
+        plot_branch(result.dataset, args.plot)
+        print(f"plot written to {args.plot}")
+    return 0
+
+
+def _stretch_list(text: str):
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}")
+    if any(v <= 0 for v in values):
+        raise argparse.ArgumentTypeError("area stretches must be > 0")
+    return values
+
+
 def build_parser() -> argparse.ArgumentParser:
     from droploon import __version__
 
@@ -74,6 +113,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--degree", type=int, default=4, help="collocation degree (default: 4)")
     p.add_argument("--out", help="write the profile (xarray/netCDF) to this file")
     p.set_defaults(func=cmd_solve)
+
+    t = sub.add_parser(
+        "trace",
+        help="trace the pressure-deformation branch (the main job)",
+        description="Trace DeltaP_hat(lambda_A) by pseudo-arclength continuation from the reference state: "
+        "inflation up to --stretch-max and deflation down to the critical stretch where DeltaP_hat -> 0. "
+        "Prints the special points, writes the branch (xarray/netCDF) and optionally a plot.",
+    )
+    add_scene_arguments(t)
+    t.add_argument("--stretch-max", type=_positive, default=4.0, help="end of inflation, lambda_A (default: 4)")
+    t.add_argument("--no-deflate", action="store_true", help="do not trace the deflation branch")
+    t.add_argument("--stretch-values", type=_stretch_list, help="comma-separated lambda_A values inserted as exact points")
+    t.add_argument("--pressure-stop", type=_positive, default=1e-6, help="deflation ends at this DeltaP_hat (default: 1e-6)")
+    t.add_argument("--tol", type=_positive, default=1e-8, help="tolerance on the error estimate of DeltaP_hat (default: 1e-8)")
+    t.add_argument("--intervals", type=int, default=16, help="starting number of mesh intervals (default: 16)")
+    t.add_argument("--degree", type=int, default=4, help="collocation degree (default: 4)")
+    t.add_argument("--out", default="branch.nc", help="output netCDF file (default: branch.nc)")
+    t.add_argument("--plot", help="write a plot of DeltaP_hat(lambda_A) to this PNG file")
+    t.add_argument("--quiet", action="store_true", help="no progress bar")
+    t.set_defaults(func=cmd_trace)
     return parser
 
 

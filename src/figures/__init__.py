@@ -1,1 +1,2 @@
-"""figures package."""
+"""figures: regenerate the paper's figures from the package (presentation only)."""
+from .branch import plot_branch  # noqa: F401

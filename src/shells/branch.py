@@ -182,8 +182,13 @@ class _MeshController:
             "intervals": float(len(disc.nodes) - 1),
         }
 
+    #: adapt when the estimated error exceeds this fraction of tol, down to ADAPT_TARGET: the
+    #: margin keeps the next points (and the special points located on this mesh) within tol
+    ADAPT_TRIGGER = 0.3
+    ADAPT_TARGET = 0.1
+
     def needs_adaptation(self, u, p, theta):
-        return not (self.last_error <= 1.0)
+        return not (self.last_error <= self.ADAPT_TRIGGER)
 
     def adapt(self, u, p, tangent, theta):
         problems, tol = self.problems, self.settings.tol
@@ -201,12 +206,54 @@ class _MeshController:
                 continue
             error = self._worst(estimate_errors_at(candidate, sol.w, p), sol.apex_stress)
             disc, w = candidate, sol.w
-            if error <= 1.0 or intervals >= self.settings.max_intervals:
+            if error <= self.ADAPT_TARGET or intervals >= self.settings.max_intervals:
                 break
             intervals = min(self.settings.max_intervals, int(math.ceil(1.5 * intervals)))
         self.last_error = 0.0
         tangent_u = prolongate(current, tangent[:-1], disc)
         return problems.problem(len(disc.nodes) - 1), w, tangent_u, problems.theta(disc)
+
+    def polish(self, point, control: str, target: float) -> bool:
+        """Re-solve a recorded point whose error estimate exceeds tol on adapted meshes, in place.
+
+        Special points are located on the mesh of the step that found them; this brings their
+        error within tol.  ``control``/``target`` say what defines the point (e.g. a pressure
+        target is re-solved under pressure control).  Returns True if the point was updated.
+        """
+        problems = self.problems
+        disc = original = problems.discretised(problems.nodes(point.theta))
+        w, intervals = point.u, len(disc.nodes) - 1
+        for _ in range(6):
+            intervals = min(self.settings.max_intervals, int(math.ceil(1.5 * intervals)))
+            candidate = problems.discretised(adapted_nodes(disc, w, intervals))
+            sol = solve_discretised(candidate, control, target, prolongate(disc, w, candidate), tol=1e-11, max_iter=25)
+            if not sol.converged:
+                return False
+            disc, w = candidate, sol.w
+            errors = estimate_errors_at(disc, w, sol.area_stretch)
+            if self._worst(errors, sol.apex_stress) <= 1.0 or intervals >= self.settings.max_intervals:
+                break
+        point.u, point.theta, point.p = w, problems.theta(disc), sol.area_stretch
+        point.monitors = {"pressure": sol.pressure, "volume_stretch": sol.volume_stretch, "apex_stress": sol.apex_stress}
+        point.callback_values = dict(
+            point.callback_values,
+            error_estimate=errors["pressure"], apex_stress_error=errors["apex_stress"],
+            volume_error=errors["volume_stretch"], intervals=float(intervals),
+        )
+        point.tangent = np.append(prolongate(original, point.tangent[:-1], disc), point.tangent[-1])
+        return True
+
+
+def _polish_special_points(branch, controller: _MeshController, settings: BranchSettings) -> None:
+    """Bring special points whose error estimate exceeds tol within it (see _MeshController.polish)."""
+    for point in branch.points:
+        values = point.callback_values
+        if not point.special or values.get("error_estimate", 0.0) <= settings.tol:
+            continue
+        if point.special.startswith("target:pressure=") or point.special == "event:pressure_low":
+            controller.polish(point, "pressure", point.monitors["pressure"])
+        elif point.special.startswith("target:p=") or point.special.startswith("bound:"):
+            controller.polish(point, "area_stretch", point.p)
 
 
 # ---------------------------------------------------------------------------- result
@@ -344,6 +391,7 @@ def trace(
         branches[name] = continuation(
             problems.problem(len(start.nodes) - 1), u0, 1.0, options, theta=problems.theta(start), direction=direction
         )
+        _polish_special_points(branches[name], controller, settings)
     if bar:
         bar.close()
     from .branch_data import branch_dataset
