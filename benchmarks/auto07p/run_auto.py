@@ -65,9 +65,11 @@ TYPE_NAMES = {0: "", 1: "BP", 2: "LP", 3: "HB", 4: "RG", -4: "UZ", 5: "LP", 6: "
 # The two formulations of droploon.f90, selected by NDIM: area and volume as AUTO integral
 # conditions, or as extra ODE states with boundary conditions.
 FORMULATIONS = {
-    "integrals": {"NDIM": 5, "NBC": 5, "NINT": 2,
+    "integrals": {"NDIM": 5, "NBC": 5, "NINT": 2, "THU": {},
                   "unames": {1: "r", 2: "z", 3: "psi", 4: "sigma_s", 5: "s0"}},
-    "states": {"NDIM": 7, "NBC": 9, "NINT": 0,
+    # THU: the area and volume states are left out of the arclength metric, so that both
+    # formulations take the same steps
+    "states": {"NDIM": 7, "NBC": 9, "NINT": 0, "THU": {6: 0.0, 7: 0.0},
                "unames": {1: "r", 2: "z", 3: "psi", 4: "sigma_s", 5: "s0", 6: "area", 7: "volume"}},
 }
 

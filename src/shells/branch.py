@@ -213,7 +213,7 @@ class _MeshController:
         tangent_u = prolongate(current, tangent[:-1], disc)
         return problems.problem(len(disc.nodes) - 1), w, tangent_u, problems.theta(disc)
 
-    def polish(self, point, control: str, target: float) -> bool:
+    def polish(self, point, control: str, target: float, refine: bool = True) -> bool:
         """Re-solve a recorded point whose error estimate exceeds tol on adapted meshes, in place.
 
         Special points are located on the mesh of the step that found them; this brings their
@@ -224,7 +224,8 @@ class _MeshController:
         disc = original = problems.discretised(problems.nodes(point.theta))
         w, intervals = point.u, len(disc.nodes) - 1
         for _ in range(6):
-            intervals = min(self.settings.max_intervals, int(math.ceil(1.5 * intervals)))
+            if refine:
+                intervals = min(self.settings.max_intervals, int(math.ceil(1.5 * intervals)))
             candidate = problems.discretised(adapted_nodes(disc, w, intervals))
             sol = solve_discretised(candidate, control, target, prolongate(disc, w, candidate), tol=1e-11, max_iter=25)
             if not sol.converged:
@@ -233,6 +234,7 @@ class _MeshController:
             errors = estimate_errors_at(disc, w, sol.area_stretch)
             if self._worst(errors, sol.apex_stress) <= 1.0 or intervals >= self.settings.max_intervals:
                 break
+            refine = True
         point.u, point.theta, point.p = w, problems.theta(disc), sol.area_stretch
         point.monitors = {"pressure": sol.pressure, "volume_stretch": sol.volume_stretch, "apex_stress": sol.apex_stress}
         point.callback_values = dict(
@@ -248,7 +250,11 @@ def _polish_special_points(branch, controller: _MeshController, settings: Branch
     """Bring special points whose error estimate exceeds tol within it (see _MeshController.polish)."""
     for point in branch.points:
         values = point.callback_values
-        if not point.special or values.get("error_estimate", 0.0) <= settings.tol:
+        exact_stop = point.special == "event:pressure_low"  # pin the end exactly at DeltaP_hat = pressure_stop
+        if not point.special or (values.get("error_estimate", 0.0) <= settings.tol and not exact_stop):
+            continue
+        if exact_stop:
+            controller.polish(point, "pressure", settings.pressure_stop, refine=False)
             continue
         if point.special.startswith("target:pressure=") or point.special == "event:pressure_low":
             controller.polish(point, "pressure", point.monitors["pressure"])

@@ -87,6 +87,7 @@ def branch_dataset(scene, settings, problems, branches: dict) -> xr.Dataset:
     volume = np.array([pt.monitors["volume_stretch"] for _, _, pt in ordered])
     apex = np.array([pt.monitors["apex_stress"] for _, _, pt in ordered])
     error = np.array([pt.callback_values.get("error_estimate", np.nan) for _, _, pt in ordered])
+    step = np.array([pt.step_size for _, _, pt in ordered])
     intervals = np.array([pt.callback_values.get("intervals", len(problems.nodes(pt.theta)) - 1) for _, _, pt in ordered], dtype=int)
     vol_sign = np.array([pt.det_sign_monitors.get("volume_stretch", 0) for _, _, pt in ordered])
     derivs = np.array([_derivatives(problems, pt) for _, _, pt in ordered])
@@ -119,6 +120,7 @@ def branch_dataset(scene, settings, problems, branches: dict) -> xr.Dataset:
         "apex_stress": ("point", apex, {"long_name": "meridional tension at the apex", "units": "gamma0"}),
         "error_estimate": ("point", error, {"long_name": "a posteriori error estimate of pressure (|P(N) - P(2N)|)", "units": "1"}),
         "intervals": ("point", intervals, {"long_name": "mesh intervals of the point"}),
+        "step_size": ("point", step, {"long_name": "continuation arclength step from the previous point of its branch (towards the reference)"}),
         "pressure_volume_slope": ("point", stiffness, {"long_name": "dDeltaP_hat/d(V/V0) along the branch"}),
         "stable_pressure_control": ("point", stable_pressure.astype(np.int8), {"long_name": "stable under pressure control (axisymmetric)", "flag_values": "0 1"}),
         "stable_volume_control": ("point", stable_volume.astype(np.int8), {"long_name": "stable under volume control (axisymmetric)", "flag_values": "0 1"}),

@@ -45,11 +45,15 @@ def stage_integration_matrix(scheme) -> np.ndarray:
     return out
 
 
-def _isotropic_stretch(law, tension):
-    """Radial stretch of a sphere with the given isotropic tension (apex of a local law)."""
-    from scipy.optimize import brentq
+def _apex_stretch(discretised, w) -> float:
+    """lambda_s = lambda_phi at the apex: the stage polynomial of lambda_s extrapolated to s0 = 0.
 
-    return brentq(lambda lam: float(law.sphere_tension(lam)) - tension, 1e-3, 1e3, xtol=1e-15)
+    (Inverting the law for the apex tension is ill-conditioned where the tension saturates,
+    e.g. neo-Hooke at large stretch.)
+    """
+    from .interpolate import evaluate_algebraic
+
+    return float(evaluate_algebraic(discretised, w, np.array([0.0]))[0, 0])
 
 
 def profile_arrays(sol) -> dict:
@@ -76,7 +80,7 @@ def profile_arrays(sol) -> dict:
         ls_stage = y[:, 0, :]
         sig_stage = stage[:, 3, :]
         sig_apex, sig_rim = z[0, 3, 0], end[3]
-        ls_apex = _isotropic_stretch(law, sig_apex)
+        ls_apex = _apex_stretch(disc, sol.w)
         ls_rim = float(invert_meridional_stretch(law, np.array([sig_rim]), np.array([1.0]))[0])
     s0 = np.concatenate([[0.0], s0_stage.ravel(), [length]])
     r = np.concatenate([[0.0], stage[:, 0, :].ravel(), [end[0]]])
@@ -156,8 +160,13 @@ def profile_on_grid(discretised, w: np.ndarray, t: np.ndarray) -> dict:
         sigma_s = x[3]
         lambda_s = np.empty_like(s0)
         if np.any(apex):
-            lambda_s[apex] = _isotropic_stretch(law, float(sigma_s[apex][0]))
+            lambda_s[apex] = _apex_stretch(discretised, w)
             lambda_phi[apex] = lambda_s[apex]
-        lambda_s[~apex] = invert_meridional_stretch(law, sigma_s[~apex], lambda_phi[~apex])
+        try:
+            lambda_s[~apex] = invert_meridional_stretch(law, sigma_s[~apex], lambda_phi[~apex])
+        except ArithmeticError:  # e.g. a linear law pushed to lambda_s <= 0: interpolate the unknowns
+            from .interpolate import evaluate_algebraic
+
+            lambda_s[~apex] = evaluate_algebraic(discretised, w, np.asarray(t)[~apex])[0]
         sigma_phi = law.stresses(lambda_s, lambda_phi)[1]
     return {"r": r, "z": z, "psi": psi, "lambda_s": lambda_s, "lambda_phi": lambda_phi, "sigma_s": sigma_s, "sigma_phi": sigma_phi}

@@ -26,6 +26,11 @@ __all__ = ["solve", "solve_all", "Solution", "ConvergenceError", "DEFAULT_DISCRE
 DEFAULT_DISCRETISATION = Discretisation(intervals=16, degree=4, scheme="legendre", mesh="graded")
 
 
+def _control_row(discretised) -> int:
+    """Index of the control equation in the residual (after the rim condition)."""
+    return discretised.bvp.size - discretised.bvp.model.n_global_residuals - 1
+
+
 class ConvergenceError(RuntimeError):
     """The nonlinear solve did not converge; the message names the problem and the settings."""
 
@@ -149,6 +154,23 @@ class Solution:
 
             self._profile = profile_dataset(self)
         return self._profile
+
+    def sensitivity(self) -> dict:
+        """Derivatives of the outputs with respect to the control value (implicit function theorem).
+
+        For area control this is d(DeltaP_hat)/d(lambda_A), d(V/V0)/d(lambda_A), ...: solve
+        J dw = -dF/dtarget with the Jacobian at the solution; dF/dtarget is -1 in the control row.
+        Returns a dict with keys area_stretch, volume_stretch, pressure, apex_stress.
+        """
+        import scipy.sparse.linalg as spla
+
+        disc = self.discretised
+        _, jac = disc.evaluate(self.w, self.theta)
+        rhs = np.zeros(len(self.w))
+        rhs[_control_row(disc)] = 1.0  # -dF/dtarget
+        dw = spla.splu(jac.tocsc()).solve(rhs)
+        gradient = np.asarray(disc.bvp.outputs_jacobian(self.w, self.theta).full())
+        return dict(zip(("area_stretch", "volume_stretch", "pressure", "apex_stress"), gradient @ dw))
 
     def summary(self) -> str:
         return (
