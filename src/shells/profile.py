@@ -46,14 +46,27 @@ def stage_integration_matrix(scheme) -> np.ndarray:
 
 
 def _apex_stretch(discretised, w) -> float:
-    """lambda_s = lambda_phi at the apex: the stage polynomial of lambda_s extrapolated to s0 = 0.
+    """lambda_s = lambda_phi at the apex, where the stretch is isotropic.
 
-    (Inverting the law for the apex tension is ill-conditioned where the tension saturates,
-    e.g. neo-Hooke at large stretch.)
+    The law is inverted for the apex tension; where that is ill-conditioned or impossible
+    (the neo-Hookean tension saturates at 1 + alpha/3 for large stretch, and the apex node
+    value carries the discretisation error) the stage polynomial of lambda_s is extrapolated
+    to s0 = 0 instead.
     """
+    from scipy.optimize import brentq
+
     from .interpolate import evaluate_algebraic
 
-    return float(evaluate_algebraic(discretised, w, np.array([0.0]))[0, 0])
+    law = discretised.scene.model
+    extrapolated = float(evaluate_algebraic(discretised, w, np.array([0.0]))[0, 0])
+    tension = float(discretised.bvp.layout.states(w)[0][0, 3, 0])
+    f = lambda lam: float(law.sphere_tension(lam)) - tension
+    lo, hi = 0.5 * extrapolated, 2.0 * extrapolated
+    if f(lo) < 0 < f(hi):
+        inverted = brentq(f, lo, hi, xtol=1e-15)
+        if abs(inverted - extrapolated) < 1e-3 * extrapolated:
+            return inverted
+    return extrapolated
 
 
 def profile_arrays(sol) -> dict:
