@@ -4,7 +4,9 @@
 Compiles ``droploon.f90`` against an installed AUTO-07p once, then runs AUTO's
 pseudo-arclength continuation (IPS=4 boundary value problem) in the prescribed area
 stretch lambda_A = PAR(1), with the pressure P = PAR(2) and the volume stretch V/V0 = PAR(5)
-free, starting from the exact reference state lambda_A = 1.  It reports (lambda_A, P, V/V0)
+free, starting from the exact reference state lambda_A = 1.  Area and volume enter either as
+extra ODE states (--formulation states, NDIM=7, default) or as AUTO integral conditions
+(--formulation integrals, NDIM=5).  It reports (lambda_A, P, V/V0)
 at AUTO's user-defined output points (UZR), the number of continuation steps, the Newton
 iterations, and the wall time of the AUTO executable alone (compilation excluded; median of
 a few repeats).  It can also follow the deflation branch from lambda_A = 1 downwards until

@@ -54,7 +54,7 @@ def equidistribute(density, intervals: int, samples: int = 4001) -> np.ndarray:
     return nodes
 
 
-def apex_density(t, fraction: float = 0.15, width: float = 0.02):
+def apex_density(t, fraction: float = 0.25, width: float = 0.005):
     """A density cluster at the apex holding ~``fraction`` of the intervals (relative to a unit background).
 
     The apex is a regular singular point of the shape equations where the node values
