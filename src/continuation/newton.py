@@ -62,6 +62,12 @@ class NewtonResult:
     constraint_value: float = 0.0
 
 
+def _at_rounding_floor(residual_norm: float, step_norm: float, tol: float, step_tol: float) -> bool:
+    """The last update is negligible (1e-3 step_tol) while |F| sits within 1e3 tol: an
+    ill-conditioned system at the rounding floor of its residual; more iterations cannot help."""
+    return step_norm <= 1e-3 * step_tol and residual_norm <= 1e3 * tol
+
+
 def _max_norm(vector: np.ndarray) -> float:
     if vector.size == 0:
         return 0.0
@@ -102,7 +108,7 @@ def natural_newton(problem: Problem, u0: np.ndarray, p: float, theta: np.ndarray
         if not linearization.is_finite():
             return NewtonResult(False, u, p, iteration, residual_norm, step_norm, linearization, False,
                                 f"non-finite residual or Jacobian after {iteration} iterations")
-        if iteration > 0 and residual_norm <= tol and step_norm <= step_tol:
+        if iteration > 0 and step_norm <= step_tol and (residual_norm <= tol or _at_rounding_floor(residual_norm, step_norm, tol, step_tol)):
             return NewtonResult(True, u, p, iteration, residual_norm, step_norm, linearization,
                                 message=f"converged in {iteration} iterations")
         if iteration == max_iter:
@@ -167,7 +173,8 @@ def bordered_newton(problem: Problem, u0: np.ndarray, p0: float, theta: np.ndarr
         if not (np.isfinite(value) and np.all(np.isfinite(gradient))):
             return NewtonResult(False, u, p, iteration, residual_norm, step_norm, linearization, False,
                                 f"non-finite constraint after {iteration} iterations", value)
-        if iteration > 0 and residual_norm <= tol and abs(value) <= tol and step_norm <= step_tol:
+        if iteration > 0 and step_norm <= step_tol and abs(value) <= max(tol, 1e3 * tol * (residual_norm > tol)) and (
+                residual_norm <= tol or _at_rounding_floor(residual_norm, step_norm, tol, step_tol)):
             return NewtonResult(True, u, p, iteration, residual_norm, step_norm, linearization,
                                 message=f"converged in {iteration} iterations", constraint_value=value)
         if iteration == max_iter:
