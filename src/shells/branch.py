@@ -223,18 +223,22 @@ class _MeshController:
         problems = self.problems
         disc = original = problems.discretised(problems.nodes(point.theta))
         w, intervals = point.u, len(disc.nodes) - 1
+        best = None
         for _ in range(6):
             if refine:
                 intervals = min(self.settings.max_intervals, int(math.ceil(1.5 * intervals)))
+            refine = True
             candidate = problems.discretised(adapted_nodes(disc, w, intervals))
-            sol = solve_discretised(candidate, control, target, prolongate(disc, w, candidate), tol=1e-11, max_iter=25)
-            if not sol.converged:
-                return False
-            disc, w = candidate, sol.w
+            trial = solve_discretised(candidate, control, target, prolongate(disc, w, candidate), tol=1e-11, max_iter=40)
+            if not trial.converged:
+                continue  # try a finer mesh from the last good solution
+            disc, w, sol = candidate, trial.w, trial
             errors = estimate_errors_at(disc, w, sol.area_stretch)
+            best = errors
             if self._worst(errors, sol.apex_stress) <= 1.0 or intervals >= self.settings.max_intervals:
                 break
-            refine = True
+        if best is None:
+            return False
         point.u, point.theta, point.p = w, problems.theta(disc), sol.area_stretch
         point.monitors = {"pressure": sol.pressure, "volume_stretch": sol.volume_stretch, "apex_stress": sol.apex_stress}
         point.callback_values = dict(

@@ -393,14 +393,28 @@ def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: fl
 
     The 2N mesh splits every interval in two and the 2N solve starts from the interpolated
     ``w``; for a scheme of order p the estimate exceeds the true error of the N solution by
-    the factor 1/(1 - 2^-p) in the asymptotic regime.  All values are nan if the refined
-    solve does not converge.
+    the factor 1/(1 - 2^-p) in the asymptotic regime.  Near the critical stretch the
+    area-controlled problem is ill-conditioned (DeltaP_hat varies ~10x faster than lambda_A);
+    if its refined solve fails, the refined problem is solved at the same pressure instead and
+    the difference in lambda_A is converted with the slope dDeltaP_hat/dlambda_A.  All values
+    are nan if both fail.
     """
-    coarse = discretised.outputs(w, discretised.theta("area_stretch", area_stretch))
+    theta = discretised.theta("area_stretch", area_stretch)
+    coarse = discretised.outputs(w, theta)
     fine = discretised.refined()
     w0 = discretised.prolongate(w, fine)
-    fine_sol = solve_discretised(fine, "area_stretch", area_stretch, w0, tol=1e-12, max_iter=20)
     names = ("pressure", "volume_stretch", "apex_stress")
+    fine_sol = solve_discretised(fine, "area_stretch", area_stretch, w0, tol=1e-12, max_iter=20)
+    if fine_sol.converged:
+        return {name: abs(coarse[name] - fine_sol._outputs[name]) for name in names}
+    fine_sol = solve_discretised(fine, "pressure", coarse["pressure"], w0, tol=1e-12, max_iter=20)
     if not fine_sol.converged:
         return {name: float("nan") for name in names}
-    return {name: abs(coarse[name] - fine_sol._outputs[name]) for name in names}
+    coarse_sol = Solution(discretised, w, theta, "area_stretch", area_stretch, True, 0, "given")
+    slopes = coarse_sol.sensitivity()
+    d_area = abs(fine_sol.area_stretch - area_stretch)
+    return {
+        "pressure": abs(slopes["pressure"]) * d_area,
+        "volume_stretch": abs(coarse["volume_stretch"] - fine_sol.volume_stretch + slopes["volume_stretch"] * (fine_sol.area_stretch - area_stretch)),
+        "apex_stress": abs(coarse["apex_stress"] - fine_sol.apex_stress + slopes["apex_stress"] * (fine_sol.area_stretch - area_stretch)),
+    }
