@@ -166,7 +166,7 @@ class _MeshController:
     def _worst(self, errors: dict, apex_stress: float) -> float:
         """Errors in units of their tolerances: DeltaP_hat (absolute tol), apex stress (tol + apex_rtol |apex|)."""
         tol = self.settings.tol
-        return max(errors["pressure"] / tol, errors["apex_stress"] / (tol + self.apex_rtol * abs(apex_stress)))
+        return max(errors["curve"] / tol, errors["apex_stress"] / (tol + self.apex_rtol * abs(apex_stress)))
 
     def point_callback(self, u, p, theta):
         disc = self.problems.discretised(self.problems.nodes(theta))
@@ -177,6 +177,8 @@ class _MeshController:
             self.progress(p)
         return {
             "error_estimate": errors["pressure"],
+            "curve_error": errors["curve"],
+            "area_stretch_error": errors["area_stretch"],
             "apex_stress_error": errors["apex_stress"],
             "volume_error": errors["volume_stretch"],
             "intervals": float(len(disc.nodes) - 1),
@@ -243,8 +245,8 @@ class _MeshController:
         point.monitors = {"pressure": sol.pressure, "volume_stretch": sol.volume_stretch, "apex_stress": sol.apex_stress}
         point.callback_values = dict(
             point.callback_values,
-            error_estimate=errors["pressure"], apex_stress_error=errors["apex_stress"],
-            volume_error=errors["volume_stretch"], intervals=float(intervals),
+            error_estimate=errors["pressure"], curve_error=errors["curve"], area_stretch_error=errors["area_stretch"],
+            apex_stress_error=errors["apex_stress"], volume_error=errors["volume_stretch"], intervals=float(intervals),
         )
         point.tangent = np.append(prolongate(original, point.tangent[:-1], disc), point.tangent[-1])
         return True
@@ -255,7 +257,7 @@ def _polish_special_points(branch, controller: _MeshController, settings: Branch
     for point in branch.points:
         values = point.callback_values
         exact_stop = point.special == "event:pressure_low"  # pin the end exactly at DeltaP_hat = pressure_stop
-        if not point.special or (values.get("error_estimate", 0.0) <= settings.tol and not exact_stop):
+        if not point.special or (values.get("curve_error", 0.0) <= settings.tol and not exact_stop):
             continue
         if exact_stop:
             controller.polish(point, "pressure", settings.pressure_stop, refine=False)

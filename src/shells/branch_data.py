@@ -87,6 +87,9 @@ def branch_dataset(scene, settings, problems, branches: dict) -> xr.Dataset:
     volume = np.array([pt.monitors["volume_stretch"] for _, _, pt in ordered])
     apex = np.array([pt.monitors["apex_stress"] for _, _, pt in ordered])
     error = np.array([pt.callback_values.get("error_estimate", np.nan) for _, _, pt in ordered])
+    curve_error = np.array([pt.callback_values.get("curve_error", np.nan) for _, _, pt in ordered])
+    area_error = np.array([pt.callback_values.get("area_stretch_error", np.nan) for _, _, pt in ordered])
+    apex_error = np.array([pt.callback_values.get("apex_stress_error", np.nan) for _, _, pt in ordered])
     step = np.array([pt.step_size for _, _, pt in ordered])
     intervals = np.array([pt.callback_values.get("intervals", len(problems.nodes(pt.theta)) - 1) for _, _, pt in ordered], dtype=int)
     vol_sign = np.array([pt.det_sign_monitors.get("volume_stretch", 0) for _, _, pt in ordered])
@@ -118,7 +121,10 @@ def branch_dataset(scene, settings, problems, branches: dict) -> xr.Dataset:
         "pressure": ("point", pressure, {"long_name": "normalised pressure DeltaP R0 / (2 gamma0)", "units": "1"}),
         "volume_stretch": ("point", volume, {"long_name": "V/V0", "units": "1"}),
         "apex_stress": ("point", apex, {"long_name": "meridional tension at the apex", "units": "gamma0"}),
-        "error_estimate": ("point", error, {"long_name": "a posteriori error estimate of pressure (|P(N) - P(2N)|)", "units": "1"}),
+        "error_estimate": ("point", error, {"long_name": "a posteriori error estimate of pressure at fixed lambda_A (|P(N) - P(2N)|)", "units": "1"}),
+        "curve_error": ("point", curve_error, {"long_name": "distance from the refined (lambda_A, pressure) curve: error_estimate / sqrt(1 + (dP/dlambda_A)^2)", "units": "1"}),
+        "area_stretch_error": ("point", area_error, {"long_name": "error estimate of lambda_A at fixed pressure", "units": "1"}),
+        "apex_stress_error": ("point", apex_error, {"long_name": "error estimate of the apex stress at fixed lambda_A", "units": "gamma0"}),
         "intervals": ("point", intervals, {"long_name": "mesh intervals of the point"}),
         "step_size": ("point", step, {"long_name": "continuation arclength step from the previous point of its branch (towards the reference)"}),
         "pressure_volume_slope": ("point", stiffness, {"long_name": "dDeltaP_hat/d(V/V0) along the branch"}),
@@ -154,25 +160,31 @@ def branch_dataset(scene, settings, problems, branches: dict) -> xr.Dataset:
 
 
 def _add_critical(ds, branches, derivs, ordered):
+    """lambda_A,c by extrapolation to DeltaP_hat = 0 from the exact low-pressure points of the deflation."""
     if "deflation" not in branches:
         return
     defl = branches["deflation"]
-    if str(defl.stop_reason) != "event" or not defl.points or defl.points[-1].special != "event:pressure_low":
+    reached = str(defl.stop_reason) == "event" and defl.points and defl.points[-1].special == "event:pressure_low"
+    picks = [i for i, (name, _, pt) in enumerate(ordered)
+             if name == "deflation" and (pt.special.startswith("target:pressure") or pt.special == "event:pressure_low")]
+    if len(picks) < 2:
         ds.attrs["critical_area_stretch"] = float("nan")
         ds.attrs["critical_area_stretch_error"] = float("nan")
-        ds.attrs["critical_note"] = f"deflation did not reach DeltaP_hat = pressure_stop: {defl.stop_reason} ({defl.stop_message})"
+        ds.attrs["critical_note"] = f"deflation did not approach DeltaP_hat = 0: {defl.stop_reason} ({defl.stop_message})"
         return
-    picks = [i for i, (name, _, pt) in enumerate(ordered) if name == "deflation" and (pt.special.startswith("target:pressure") or pt.special == "event:pressure_low")]
     pressures = ds.pressure.values[picks]
     areas = ds.area_stretch.values[picks]
-    # discretisation error of lambda_A at fixed pressure: dP error / |dP/dlambda_A| (from the tangent)
-    tangents = [ordered[i][2].tangent for i in picks]
-    dp_dlambda = np.array([abs(derivs[i, 0] / t[-1]) if t[-1] != 0 else np.inf for i, t in zip(picks, tangents)])
-    area_errors = np.nan_to_num(ds.error_estimate.values[picks] / dp_dlambda, nan=np.inf)
+    area_errors = np.nan_to_num(ds.area_stretch_error.values[picks], nan=np.inf)
     value, error = critical_extrapolation(pressures, areas, area_errors)
+    if not reached:
+        # stopped before pressure_stop: the extrapolation is from farther away; its error
+        # estimate (difference of two extrapolations) says how much that costs
+        error = max(error, abs(value - areas[np.argmin(pressures)]))
     ds.attrs["critical_area_stretch"] = value
     ds.attrs["critical_area_stretch_error"] = error
     ds.attrs["critical_note"] = (
         "lambda_A at DeltaP_hat = 0 by quadratic extrapolation in DeltaP_hat from the exact points "
         + ", ".join(f"{p:.0e}" for p in sorted(pressures, reverse=True))
+        + ("" if reached else f"; deflation stopped early at DeltaP_hat = {float(np.min(ds.pressure.values)):.2e}: "
+           f"{defl.stop_reason} ({defl.stop_message})")
     )

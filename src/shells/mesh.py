@@ -7,6 +7,7 @@ intervals can be moved (graded, adapted) without rebuilding anything.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Union
 
 import numpy as np
@@ -66,6 +67,12 @@ def apex_density(t, fraction: float = 0.25, width: float = 0.005):
 
 
 def graded_mesh(intervals: int, rho: float, length: float, rim_fraction: float = 0.55) -> np.ndarray:
+    """Cached :func:`_graded_mesh` (a copy: callers may modify it)."""
+    return _graded_mesh(int(intervals), float(rho), float(length), float(rim_fraction)).copy()
+
+
+@lru_cache(maxsize=256)
+def _graded_mesh(intervals: int, rho: float, length: float, rim_fraction: float) -> np.ndarray:
     """A mesh graded geometrically towards the rim (anisotropy boundary layer) and the apex.
 
     Density M(x) = 1 + c / (x + w) in the undeformed distance x = L0 - s0 from the rim, with

@@ -389,32 +389,43 @@ def estimate_pressure_error(sol: Solution) -> float:
 
 
 def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: float) -> dict:
-    """|q(N) - q(2N)| at fixed area stretch for q = DeltaP_hat, V/V0 and the apex stress.
+    """A posteriori errors of an equilibrium from a solve on the mesh with every interval split in two.
 
-    The 2N mesh splits every interval in two and the 2N solve starts from the interpolated
-    ``w``; for a scheme of order p the estimate exceeds the true error of the N solution by
-    the factor 1/(1 - 2^-p) in the asymptotic regime.  Near the critical stretch the
-    area-controlled problem is ill-conditioned (DeltaP_hat varies ~10x faster than lambda_A);
-    if its refined solve fails, the refined problem is solved at the same pressure instead and
-    the difference in lambda_A is converted with the slope dDeltaP_hat/dlambda_A.  All values
-    are nan if both fail.
+    Returns a dict with
+    ``pressure``, ``volume_stretch``, ``apex_stress``: |q(N) - q(2N)| at fixed area stretch;
+    ``slope``: dDeltaP_hat/dlambda_A at the solution (implicit function theorem);
+    ``area_stretch``: the error of lambda_A at fixed pressure, pressure error / |slope|;
+    ``curve``: the distance of the point from the refined pressure-deformation curve,
+    pressure error / sqrt(1 + slope^2) -- the meaningful measure where the branch is nearly
+    vertical in (lambda_A, DeltaP_hat) (near the critical stretch, near the flat disc).
+
+    The 2N solve starts from the interpolated ``w``; for a scheme of order p the estimate
+    exceeds the true error of the N solution by 1/(1 - 2^-p) in the asymptotic regime.  If the
+    area-controlled refined problem cannot be solved (ill-conditioned where the branch is
+    vertical), the refined problem is solved at the same pressure and the difference in
+    lambda_A is converted with the slope.  All values are nan if both fail.
     """
     theta = discretised.theta("area_stretch", area_stretch)
     coarse = discretised.outputs(w, theta)
+    slopes = Solution(discretised, w, theta, "area_stretch", area_stretch, True, 0, "given").sensitivity()
+    slope = float(slopes["pressure"])
     fine = discretised.refined()
     w0 = discretised.prolongate(w, fine)
     names = ("pressure", "volume_stretch", "apex_stress")
     fine_sol = solve_discretised(fine, "area_stretch", area_stretch, w0, tol=1e-12, max_iter=20)
     if fine_sol.converged:
-        return {name: abs(coarse[name] - fine_sol._outputs[name]) for name in names}
-    fine_sol = solve_discretised(fine, "pressure", coarse["pressure"], w0, tol=1e-12, max_iter=20)
-    if not fine_sol.converged:
-        return {name: float("nan") for name in names}
-    coarse_sol = Solution(discretised, w, theta, "area_stretch", area_stretch, True, 0, "given")
-    slopes = coarse_sol.sensitivity()
-    d_area = abs(fine_sol.area_stretch - area_stretch)
-    return {
-        "pressure": abs(slopes["pressure"]) * d_area,
-        "volume_stretch": abs(coarse["volume_stretch"] - fine_sol.volume_stretch + slopes["volume_stretch"] * (fine_sol.area_stretch - area_stretch)),
-        "apex_stress": abs(coarse["apex_stress"] - fine_sol.apex_stress + slopes["apex_stress"] * (fine_sol.area_stretch - area_stretch)),
-    }
+        errors = {name: abs(coarse[name] - fine_sol._outputs[name]) for name in names}
+    else:
+        fine_sol = solve_discretised(fine, "pressure", coarse["pressure"], w0, tol=1e-12, max_iter=20)
+        if not fine_sol.converged:
+            return {name: float("nan") for name in names + ("slope", "area_stretch", "curve")}
+        shift = fine_sol.area_stretch - area_stretch
+        errors = {
+            "pressure": abs(slope * shift),
+            "volume_stretch": abs(coarse["volume_stretch"] - fine_sol.volume_stretch + slopes["volume_stretch"] * shift),
+            "apex_stress": abs(coarse["apex_stress"] - fine_sol.apex_stress + slopes["apex_stress"] * shift),
+        }
+    errors["slope"] = slope
+    errors["area_stretch"] = errors["pressure"] / abs(slope) if slope != 0 else float("inf")
+    errors["curve"] = errors["pressure"] / float(np.hypot(1.0, slope))
+    return errors
