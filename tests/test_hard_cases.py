@@ -1,0 +1,110 @@
+"""Hard cases: each either converges to the stated tolerance (checked independently) or fails
+with a named reason; never a wrong answer reported as converged.
+
+A longer version of this suite is benchmarks/hard_cases.py.
+"""
+import numpy as np
+import pytest
+import scipy.sparse.linalg as spla
+
+import shells
+from shells.solve import Discretised
+
+
+def condition_estimate(discretised, w, theta):
+    """1-norm condition number estimate of the collocation Jacobian (Hager/Higham via onenormest)."""
+    _, jac = discretised.evaluate(w, theta)
+    lu = spla.splu(jac.tocsc())
+    inverse = spla.LinearOperator(jac.shape, matvec=lu.solve, rmatvec=lambda x: lu.solve(x, trans="T"), dtype=float)
+    return spla.onenormest(jac) * spla.onenormest(inverse)
+
+
+@pytest.mark.parametrize("alpha", [1e-3, 1e-1, 1.0, 10.0, 1e3])
+@pytest.mark.parametrize("rho", [0.01, 0.5, 0.9])
+@pytest.mark.parametrize("area_stretch", [3.0, 10.0])
+def test_cold_start_far_from_the_reference(alpha, rho, area_stretch):
+    """No continuation: Newton from the spherical-sector guess straight at a large stretch."""
+    scene = shells.Scene(shells.NeoHooke(alpha=alpha), rho)
+    sol = shells.solve(scene, area_stretch=area_stretch)
+    assert sol.converged
+    estimate = sol.error_estimate
+    independent = shells.solve(scene, area_stretch=area_stretch, discretisation=shells.Discretisation(48, 5)).pressure
+    # the estimate is honest: the independent fine solve lies within it (up to its own error)
+    assert abs(sol.pressure - independent) <= 2.0 * estimate + 1e-12 * abs(independent)
+    assert estimate <= 1e-8 * max(1.0, abs(sol.pressure))
+
+
+@pytest.mark.parametrize("rho", [0.01, 0.02, 0.05])
+def test_small_capillaries_inflated_to_twenty(rho):
+    tr = shells.trace(shells.Scene(shells.NeoHooke(alpha=10.0), rho), stretch_max=20.0, deflate=False, stretch_values=(10.0,))
+    ds = tr.dataset
+    assert tr.inflation.stop_reason == "parameter_bound"
+    assert float(ds.curve_error.max()) <= 1e-8
+    i10 = list(ds.special.values).index("area_stretch=10")
+    check = shells.solve(shells.Scene(shells.NeoHooke(alpha=10.0), rho), area_stretch=10.0, discretisation=shells.Discretisation(48, 5))
+    assert abs(float(ds.pressure[i10]) - check.pressure) <= 1e-8
+
+
+def test_approach_to_the_critical_stretch_is_tracked_and_conditioned_as_expected():
+    scene = shells.Scene(shells.NeoHooke(alpha=10.0), 0.5)
+    tr = shells.trace(scene, stretch_max=1.01)
+    ds = tr.dataset
+    assert float(ds.pressure.min()) <= 1e-6
+    # the problem degenerates as DeltaP_hat -> 0: the condition number grows, the mesh refines,
+    # and the error estimates stay finite and within tolerance
+    from shells.branch import DroploonProblems
+
+    problems = DroploonProblems(scene, shells.DEFAULT_DISCRETISATION, 1e-6)
+    conds = {}
+    for pt in tr.deflation.points:
+        if pt.special in ("target:pressure=0.01", "target:pressure=0.0001", "event:pressure_low"):
+            disc = problems.discretised(problems.nodes(pt.theta))
+            conds[pt.special] = condition_estimate(disc, pt.u, disc.theta("area_stretch", pt.p))
+    assert conds["event:pressure_low"] > 100 * conds["target:pressure=0.01"]
+    low = ds.pressure.values < 1e-3
+    assert np.all(np.isfinite(ds.curve_error.values[low]))
+    assert float(ds.curve_error.values[low].max()) <= 1e-8
+    assert int(ds.intervals.values[low].max()) > int(ds.intervals.values[~low].min())
+
+
+def test_deflation_past_the_hemisphere_for_a_wide_capillary():
+    tr = shells.trace(shells.Scene(shells.NeoHooke(alpha=0.1), 0.9), stretch_max=1.5)
+    ds = tr.dataset
+    hemisphere = shells.ReferenceSector(0.9).hemisphere_area_stretch
+    assert float(ds.area_stretch.min()) < hemisphere  # smaller than a hemisphere at the end
+    assert float(ds.psi.values[np.argmin(ds.area_stretch.values), -1]) < np.pi / 2
+    assert float(ds.pressure.min()) <= 1e-6 and float(ds.pressure.min()) > 0
+    assert ds.attrs["critical_area_stretch_error"] <= 1e-6
+
+
+def test_gibbs_on_a_wide_capillary_ends_at_the_flat_disc():
+    from shells import analytic
+
+    law = shells.Gibbs(alpha=0.1)
+    tr = shells.trace(shells.Scene(law, 0.9), stretch_max=1.5)
+    ds = tr.dataset
+    flat = analytic.flat_disc_area_stretch(0.9)
+    assert abs(ds.attrs["critical_area_stretch"] - flat) <= 1e-9  # DeltaP -> 0 with positive tension
+    assert float(ds.apex_stress.min()) > 0.8
+
+
+@pytest.mark.parametrize("alpha", [1e-3, 1e3])
+def test_extreme_elastocapillary_numbers(alpha):
+    law = shells.NeoHooke(alpha=alpha)
+    tr = shells.trace(shells.Scene(law, 0.5), stretch_max=4.0)
+    ds = tr.dataset
+    assert tr.inflation.stop_reason == "parameter_bound"
+    # never a wrong answer: positive pressure and apex stress everywhere, errors within tolerance
+    assert float(ds.pressure.min()) > 0 and float(ds.apex_stress.min()) > 0
+    assert float(ds.curve_error.max()) <= 1e-8
+    # the deflation either reaches DeltaP_hat = 1e-6 or stops with a named reason; either way
+    # the critical stretch it reports brackets the independent limit problem
+    assert str(tr.deflation.stop_reason) in ("event", "step_too_small")
+    limit = shells.critical_state(law, 0.5).area_stretch
+    assert abs(ds.attrs["critical_area_stretch"] - limit) <= ds.attrs["critical_area_stretch_error"] + 1e-9
+
+
+def test_stretch_below_the_critical_stretch_fails_with_a_named_reason():
+    for alpha, area in [(10.0, 0.9), (1.0, 0.6), (1e3, 0.998)]:
+        with pytest.raises(shells.ConvergenceError, match="critical stretch"):
+            shells.solve(shells.Scene(shells.NeoHooke(alpha=alpha), 0.5), area_stretch=area)
