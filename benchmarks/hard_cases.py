@@ -1,0 +1,82 @@
+"""Hard-case stability suite, long version (the fast one is tests/test_hard_cases.py).
+
+Run:  python benchmarks/hard_cases.py   (~5-10 minutes; writes benchmarks/out/hard_cases.md)
+
+For every case it records how the computation ended: converged within tolerance (with the
+independent check it passed), or failed with a named reason, and whether anything reported
+as converged was wrong (must be zero).
+"""
+from __future__ import annotations
+
+import pathlib
+import time
+import traceback
+
+import numpy as np
+from tqdm import tqdm
+
+import shells
+
+OUT = pathlib.Path(__file__).parent / "out"
+
+
+def cold_start(alpha, rho, area):
+    scene = shells.Scene(shells.NeoHooke(alpha=alpha), rho)
+    try:
+        sol = shells.solve(scene, area_stretch=area)
+    except shells.ConvergenceError as exc:
+        return "named failure", str(exc)[:120]
+    fine = shells.solve(scene, area_stretch=area, discretisation=shells.Discretisation(64, 5)).pressure
+    est = sol.error_estimate
+    wrong = abs(sol.pressure - fine) > 2 * est + 1e-12 * abs(fine)
+    return ("WRONG" if wrong else "converged"), f"P={sol.pressure:.10g} est={est:.1e} true={abs(sol.pressure - fine):.1e}"
+
+
+def branch(alpha, rho, stretch_max):
+    law = shells.NeoHooke(alpha=alpha)
+    started = time.perf_counter()
+    tr = shells.trace(shells.Scene(law, rho), stretch_max=stretch_max)
+    ds = tr.dataset
+    wrong = bool(np.any(ds.pressure.values <= 0) or np.any(ds.apex_stress.values <= 0))
+    crit, err = ds.attrs.get("critical_area_stretch", np.nan), ds.attrs.get("critical_area_stretch_error", np.nan)
+    try:
+        limit = shells.critical_state(law, rho).area_stretch
+        wrong |= not abs(crit - limit) <= err + 1e-9
+    except ValueError:
+        limit = np.nan
+    status = "WRONG" if wrong else ("converged" if str(tr.deflation.stop_reason) == "event" else f"stopped: {tr.deflation.stop_reason}")
+    return status, (f"{ds.sizes['point']} pts {time.perf_counter() - started:.1f}s, max curve error {float(ds.curve_error.max()):.1e}, "
+                    f"min P {float(ds.pressure.min()):.1e}, lambda_A,c {crit:.10f} +- {err:.1e} (limit {limit:.10f}), N max {int(ds.intervals.max())}")
+
+
+def main():
+    cases = []
+    for alpha in (1e-3, 1e-2, 1e-1, 1, 10, 1e2, 1e3):
+        for rho in (0.01, 0.02, 0.05, 0.5, 0.9):
+            for area in (3.0, 10.0, 20.0):
+                cases.append(("cold start", (alpha, rho, area), cold_start))
+    for alpha in (1e-3, 1e-1, 1, 10, 1e2, 1e3):
+        for rho in (0.01, 0.05, 0.5, 0.9):
+            cases.append(("branch to 10 and to the critical stretch", (alpha, rho, 10.0), branch))
+    rows = []
+    for kind, args, fn in tqdm(cases, desc="hard cases"):
+        try:
+            status, detail = fn(*args)
+        except Exception as exc:  # an unexpected exception is a failure of the package: record it
+            status, detail = "EXCEPTION", f"{type(exc).__name__}: {exc}"[:200] + " " + traceback.format_exc(limit=1)[-120:]
+        rows.append((kind, args, status, detail))
+    counts = {}
+    for _, _, status, _ in rows:
+        counts[status.split(":")[0]] = counts.get(status.split(":")[0], 0) + 1
+    lines = ["| case | (alpha, rho, lambda_A) | status | detail |", "|---|---|---|---|"]
+    lines += [f"| {k} | {a} | {s} | {d} |" for k, a, s, d in rows]
+    lines += ["", "Counts: " + ", ".join(f"{k}: {v}" for k, v in sorted(counts.items()))]
+    OUT.mkdir(exist_ok=True)
+    (OUT / "hard_cases.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines[-1:]))
+    if counts.get("WRONG", 0):
+        raise SystemExit("a wrong answer was reported as converged")
+
+
+if __name__ == "__main__":
+    main()

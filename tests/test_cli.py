@@ -1,0 +1,50 @@
+"""The droploon command line: the main job on a small scene, and bad input."""
+import subprocess
+import sys
+
+import pytest
+import xarray as xr
+
+from droploon.cli import main
+
+
+def test_trace_writes_dataset_and_plot(tmp_path, capsys):
+    out, plot = tmp_path / "b.nc", tmp_path / "b.png"
+    rc = main(["trace", "--alpha", "1", "--rho", "0.5", "--stretch-max", "2", "--quiet", "--out", str(out), "--plot", str(plot)])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "pressure_maximum" in text and "critical stretch" in text and "points in" in text
+    ds = xr.open_dataset(out)
+    assert ds.attrs["model"] == "neo-hooke" and abs(float(ds.area_stretch.max()) - 2.0) < 1e-12
+    ds.close()
+    assert plot.stat().st_size > 10_000
+
+
+def test_solve_command(capsys):
+    assert main(["solve", "--alpha", "10", "--rho", "0.5", "--area-stretch", "2"]) == 0
+    assert "DeltaP_hat=2.8605797" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        (["trace", "--rho", "1.5"], "Rn/R0 must lie in (0, 1)"),
+        (["trace", "--alpha", "-2"], "must be a number > 0"),
+        (["trace", "--model", "rubber"], "invalid choice"),
+        (["solve", "--area-stretch", "0.01"], "flat-disc"),
+    ],
+)
+def test_bad_input_exits_non_zero_with_a_message(argv, message, capsys):
+    try:
+        rc = main(argv)
+    except SystemExit as exc:  # argparse errors
+        rc = exc.code
+    assert rc != 0
+    assert message in capsys.readouterr().err
+
+
+def test_console_script_help_documents_the_options():
+    result = subprocess.run([sys.executable, "-m", "droploon.cli", "trace", "--help"], capture_output=True, text=True)
+    assert result.returncode == 0
+    for option in ("--model", "--alpha", "--rho", "--stretch-max", "--out", "--plot", "--tol", "--pressure-stop"):
+        assert option in result.stdout
