@@ -9,13 +9,13 @@ Formulation (non-dimensional, R0 = gamma0 = 1, ' = d/ds0, P = DeltaP_hat, DP = 2
 ---------------------------------------------------------------------------------------
 States on s0 in [eps, L0], L0 = pi - arcsin(rho):
 
-    y = (r, z, psi, sigma_s, A)
+    y = (r, z, psi, sigma_s, q),   q = A / (lambda_A A0)
 
     r'       = ls cos psi
     z'       = ls sin psi
     psi'     = ls (DP - sigma_phi sin(psi)/r) / sigma_s
     sigma_s' = ls cos(psi) (sigma_phi - sigma_s) / r
-    A'       = 2 pi r ls                      (area as an extra state)
+    q'       = 2 pi r ls / (lambda_A A0)      (area as an extra state, scaled to [0, 1])
 
 with lambda_phi = r / sin s0 and lambda_s = ls(sigma_s, lambda_phi) the root of
 sigma_s(ls, lambda_phi) = sigma_s, found by a vectorised, safeguarded Newton iteration (the
@@ -27,7 +27,12 @@ Unknown parameters p = (P, a), a = lambda_s = lambda_phi at the (isotropic) apex
 Boundary conditions (5 states + 2 parameters = 7):
 
 * at s0 = eps: y(eps) = the regular apex series with parameters (a, DP) (5 conditions);
-* at the rim:  r(L0) = rho and A(L0) = lambda_A A0 (2 conditions).
+* at the rim:  r(L0) = rho and q(L0) = 1 (2 conditions).
+
+The area state is scaled to O(1): unscaled, A(L0) = lambda_A A0 reaches ~50 (rho = 0.05,
+lambda_A = 4), and the rounding of its differences on short intervals, ~50 eps_mach / h, is
+then read by solve_bvp as a collocation residual, so that at tol = 1e-10 the mesh refinement
+chased its own rounding near the rim until max_nodes.
 
 The apex s0 = 0 is a regular singular point (sin(psi)/r and (sigma_phi - sigma_s)/r are 0/0);
 solve_bvp's ``S y / x`` singular term does not fit these nonlinear quotients, so the
@@ -134,6 +139,7 @@ class _Problem:
         self.rho = self.sector.rho
         self.length = self.sector.length
         self.area_target = float(area_stretch) * self.sector.area
+        self.area_scale = _TWO_PI / self.area_target   # q = A / (lambda_A A0)
         self.eps = float(eps)
         self._ls_cache = None
 
@@ -160,7 +166,7 @@ class _Problem:
             ls * sin_psi,
             ls * (2.0 * P - sp * sin_psi / r_safe) / ss,
             ls * cos_psi * (sp - ss) / r_safe,
-            _TWO_PI * r_safe * ls,
+            self.area_scale * r_safe * ls,
         ])
 
     # ------------------------------------------------------------------ apex series
@@ -180,7 +186,7 @@ class _Problem:
             0.5 * a * b1 * s2_ + 0.25 * (l2 * b1 + a * (b3 - b1 ** 3 / 6.0)) * s4,
             b1 * s + b3 * s ** 3,
             ss + S2 * s2_,
-            _TWO_PI * (0.5 * a * a * s2_ + 0.25 * a * (l2 + p2 - a / 6.0) * s4),
+            self.area_scale * (0.5 * a * a * s2_ + 0.25 * a * (l2 + p2 - a / 6.0) * s4),
         ])
 
     def bc(self, ya, yb, p):
@@ -191,7 +197,7 @@ class _Problem:
             apex = self.series(a, P, self.eps)
         except (ZeroDivisionError, FloatingPointError):
             return np.full(7, 1e3)
-        return np.concatenate([ya - apex, [yb[0] - self.rho, (yb[4] - self.area_target) / self.sector.area]])
+        return np.concatenate([ya - apex, [yb[0] - self.rho, yb[4] - 1.0]])
 
     # ------------------------------------------------------------------ guesses
     def mesh(self, n: int = 41) -> np.ndarray:
@@ -216,13 +222,13 @@ class _Problem:
         ls = np.full_like(x, radius * w)
         lp = r / np.sin(x)
         ss, _ = self.law.stress(ls, lp)
-        y = np.vstack([r, radius * (1.0 - np.cos(psi)), psi, ss, _TWO_PI * radius ** 2 * (1.0 - np.cos(psi))])
+        y = np.vstack([r, radius * (1.0 - np.cos(psi)), psi, ss, self.area_scale * radius ** 2 * (1.0 - np.cos(psi))])
         sigma_sphere = float(self.law.law.sphere_tension_from_area(area_stretch))
         return y, np.array([sigma_sphere / radius, radius * w])
 
     def reference_guess(self, x: np.ndarray):
         """The exact reference state lambda_A = 1 (unit sphere, P = a = 1)."""
-        y = np.vstack([np.sin(x), 1.0 - np.cos(x), x, np.ones_like(x), _TWO_PI * (1.0 - np.cos(x))])
+        y = np.vstack([np.sin(x), 1.0 - np.cos(x), x, np.ones_like(x), self.area_scale * (1.0 - np.cos(x))])
         return y, np.array([1.0, 1.0])
 
 
@@ -233,11 +239,11 @@ def _run(problem: _Problem, x, y, p, tol, max_nodes):
 
 def solve_bvp_equilibrium(law, rho: float, area_stretch: float, *, tol: float = 1e-8,
                           eps: float = DEFAULT_EPS, max_nodes: int = 200_000,
-                          march: bool = True) -> BVPResult:
+                          march: bool = True, max_time: float = 60.0) -> BVPResult:
     """Equilibrium at prescribed area stretch with scipy's solve_bvp (see the module docstring).
 
     ``tol`` is solve_bvp's tolerance on the relative collocation residual (and the boundary
-    conditions).  Returns a BVPResult; ``converged`` False (and NaN numbers) when it failed.
+    conditions).  ``max_time`` (s) bounds the fallback marching.  Returns a BVPResult; ``converged`` False (and NaN numbers) when it failed.
     """
     started = time.perf_counter()
     problem = _Problem(law, rho, area_stretch, eps)
@@ -249,21 +255,25 @@ def solve_bvp_equilibrium(law, rho: float, area_stretch: float, *, tol: float = 
         calls += 1
         marching = 0
         message = res.message
-        if not res.success and march:
+        # marching cannot help when the mesh refinement itself fails (max_nodes)
+        if not res.success and march and res.status != 1:
             # natural continuation in t = ln(lambda_A) from the exact reference state
             first = res.message
             t_end, t = math.log(area_stretch), 0.0
             dt = math.copysign(min(0.2, abs(t_end)), t_end)
-            xg, yg, pg = (x,) + problem.reference_guess(x)
+            ref = _Problem(law, rho, 1.0, eps)
+            xg, (yg, pg), scale_g = (x,) + (ref.reference_guess(x),) + (ref.area_scale,)
             ok = False
-            while abs(dt) >= 1e-3:
+            while abs(dt) >= 1e-3 and time.perf_counter() - started < max_time:
                 t_new = t_end if abs(t_end - t) <= abs(dt) * 1.0000001 else t + dt
                 step_problem = _Problem(law, rho, math.exp(t_new), eps)
-                r = _run(step_problem, xg, yg, pg, tol if t_new == t_end else max(tol, 1e-6), max_nodes)
+                yg_step = yg.copy()
+                yg_step[4] *= step_problem.area_scale / scale_g  # q = A / (lambda_A A0)
+                r = _run(step_problem, xg, yg_step, pg, tol if t_new == t_end else max(tol, 1e-6), max_nodes)
                 calls += 1
                 if r.success:
                     marching += 1
-                    t, xg, yg, pg = t_new, r.x, r.y, r.p
+                    t, xg, yg, pg, scale_g = t_new, r.x, r.y, r.p, step_problem.area_scale
                     if t == t_end:
                         res, ok, problem = r, True, step_problem
                         break

@@ -172,6 +172,9 @@ def _add_critical(ds, branches, derivs, ordered):
         ds.attrs["critical_area_stretch_error"] = float("nan")
         ds.attrs["critical_note"] = f"deflation did not approach DeltaP_hat = 0: {defl.stop_reason} ({defl.stop_message})"
         return
+    finite = [i for i in picks if np.isfinite(ds.area_stretch_error.values[i])]
+    if len(finite) >= 2:
+        picks = finite  # points whose error estimate failed cannot vouch for the extrapolation
     pressures = ds.pressure.values[picks]
     areas = ds.area_stretch.values[picks]
     area_errors = np.nan_to_num(ds.area_stretch_error.values[picks], nan=np.inf)

@@ -47,7 +47,7 @@ __all__ = ["CondensedSolver", "CondensedFactorization", "SuperLUFactorization", 
            "DENSE_LIMIT", "SingularMatrixError"]
 
 #: reduced systems up to this size are factorised densely with LAPACK, larger ones with SuperLU
-DENSE_LIMIT = 160
+DENSE_LIMIT = 100
 #: a stage block whose 1-norm condition estimate exceeds this makes the factorisation fall
 #: back to SuperLU on the full matrix (the condensation would amplify rounding errors)
 BLOCK_CONDITION_LIMIT = 1e10
@@ -199,6 +199,13 @@ class _Plan:
         pos2 = col_map[:, None, n_x:] * n_r + row_map[:, :n_x, None]  # (N, n_x, n_g + k): unique
         pos3 = col_map[0, None, n_x:] * n_r + dense_red[:, None]  # (n_d, n_g + k): summed over i
         self.cont_slice = slice(st.top, st.top + N * n_x)
+        n = st.n
+        #: rows / columns of M in the order [local rows | reduced rows], [stage cols | reduced cols]
+        self.row_perm = np.concatenate([st.local_rows.ravel(), st.red_rows, n + np.arange(k)])
+        self.col_perm = np.concatenate([st.q_cols.ravel(), st.red_cols, n + np.arange(k)])
+        self.row_inverse = np.argsort(self.row_perm)
+        self.col_inverse = np.argsort(self.col_perm)
+        self.n_local = N * m
         if self.dense:
             self.pos1, self.pos2, self.pos3 = pos1.ravel(), pos2.ravel(), pos3.ravel()
             return
@@ -217,111 +224,199 @@ class _Plan:
         self.nnz = unique.size
         self.indices = (unique % n_r).astype(np.int32)
         self.indptr = np.searchsorted(unique // n_r, np.arange(n_r + 1)).astype(np.int32)
+        # dense rows are scaled down before SuperLU (see _ReducedSuperLU)
+        dense_index = np.full(n_r, -1)
+        dense_index[dense_red] = np.arange(n_d)
+        slot_dense = dense_index[self.indices]
+        self.slot_is_dense = slot_dense >= 0
+        self.slot_dense_index = slot_dense[self.slot_is_dense]
 
 
-def _superlu_solve(lu, rhs, trans):
-    solution = lu.solve(np.ascontiguousarray(rhs), trans=trans)
-    return solution
+class _ReducedDense:
+    """LAPACK LU (getrf) of the dense reduced matrix."""
+
+    def __init__(self, matrix):
+        lu, piv, info = lapack.dgetrf(matrix, overwrite_a=1)
+        if info > 0:
+            raise SingularMatrixError(f"reduced matrix is exactly singular (zero pivot {info})")
+        if info < 0:  # pragma: no cover - argument error
+            raise ValueError(f"illegal argument {-info} to dgetrf")
+        self.lu, self.piv = lu, piv
+
+    def solve(self, rhs, transpose: bool):
+        return lapack.dgetrs(self.lu, self.piv, rhs, trans=1 if transpose else 0)[0]
+
+    def determinant_sign(self) -> int:
+        diagonal = np.diagonal(self.lu)
+        if np.any(diagonal == 0.0):
+            return 0
+        swaps = np.count_nonzero(self.piv != np.arange(self.piv.size)) + np.count_nonzero(diagonal < 0.0)
+        return -1 if swaps % 2 else 1
+
+
+class _ReducedSuperLU:
+    """SuperLU of the sparse reduced matrix with the dense rows scaled down by powers of two.
+
+    Partial pivoting on a dense row (control, global residuals, border rows) would fill the
+    factors densely; scaled by ``2**floor(log2(1e-3 max|S_sparse| / (n max|S_i|)))`` it is
+    only chosen when essential (as in :func:`continuation.linalg.border_row_scales`).  Each
+    solve is checked by its backward error on the unscaled matrix, refined once if needed,
+    and the matrix is refactorised unscaled if that does not suffice.
+    """
+
+    backward_tol = 1e-12
+
+    def __init__(self, plan: _Plan, data: np.ndarray, permc_spec: str):
+        self.plan, self.permc_spec = plan, permc_spec
+        shape = (plan.n_r, plan.n_r)
+        self.matrix = sparse.csc_matrix((data, plan.indices, plan.indptr), shape=shape)
+        magnitude = np.abs(data)
+        sparse_max = float(np.max(magnitude[~plan.slot_is_dense])) if magnitude.size else 0.0
+        dense_max = np.zeros(plan.n_d)
+        np.maximum.at(dense_max, plan.slot_dense_index, magnitude[plan.slot_is_dense])
+        row_scales = np.ones(plan.n_r)
+        usable = dense_max > 0.0
+        if sparse_max > 0.0 and np.any(usable):
+            ratio = 1e-3 * sparse_max / (plan.n_r * dense_max[usable])
+            row_scales[plan.dense_red[usable]] = np.minimum(1.0, 2.0 ** np.floor(np.log2(ratio)))
+        self.scaled = bool(np.any(row_scales != 1.0))
+        self.row_scales = row_scales
+        if self.scaled:
+            scaled = data.copy()
+            scaled[plan.slot_is_dense] *= row_scales[plan.dense_red[plan.slot_dense_index]]
+            self.lu = self._factor(sparse.csc_matrix((scaled, plan.indices, plan.indptr), shape=shape))
+        else:
+            self.lu = self._factor(self.matrix)
+        self._norms = {}
+
+    def _factor(self, matrix):
+        try:
+            return sparse_linalg.splu(matrix, permc_spec=self.permc_spec)
+        except RuntimeError as error:  # "Factor is exactly singular"
+            raise SingularMatrixError(str(error)) from error
+
+    def _once(self, rhs, transpose: bool):
+        if transpose:  # S^T = Ss^T D^-1
+            return self.row_scales[:, None] * self.lu.solve(np.ascontiguousarray(rhs), trans="T")
+        return self.lu.solve(np.ascontiguousarray(self.row_scales[:, None] * rhs))
+
+    def _backward_error(self, rhs, x, transpose: bool) -> float:
+        matrix = self.matrix.T if transpose else self.matrix
+        if transpose not in self._norms:
+            self._norms[transpose] = float(abs(matrix).sum(axis=1).max())
+        residual = rhs - matrix @ x
+        denominator = self._norms[transpose] * float(np.max(np.abs(x))) + float(np.max(np.abs(rhs)))
+        return float(np.max(np.abs(residual))) / denominator if denominator > 0 else 0.0, residual
+
+    def solve(self, rhs, transpose: bool):
+        x = self._once(rhs, transpose)
+        if not self.scaled:
+            return x
+        error, residual = self._backward_error(rhs, x, transpose)
+        if error <= self.backward_tol:
+            return x
+        x = x + self._once(residual, transpose)
+        error, _ = self._backward_error(rhs, x, transpose)
+        if error <= self.backward_tol or not np.all(np.isfinite(x)):
+            return x
+        # the scaling spoilt the pivoting (a dense row is essential): refactorise unscaled
+        self.lu, self.scaled = self._factor(self.matrix), False
+        self.row_scales = np.ones(self.plan.n_r)
+        return self._once(rhs, transpose)
+
+    def determinant_sign(self) -> int:
+        return lu_determinant_sign(self.lu)  # positive row scales do not change the sign
 
 
 class CondensedFactorization:
-    """LU of a (bordered) collocation matrix by static condensation (see the module docstring).
+    """LU of a (bordered) collocation matrix M by static condensation (see the module docstring).
 
     Methods ``solve(rhs)``, ``solve_transposed(rhs)`` for rhs of shape (n + k,) or
     (n + k, p), and ``determinant_sign()``.
     """
 
-    def __init__(self, solver: "CondensedSolver", plan: _Plan, inverse, X, Call, A, reduced, parity):
+    def __init__(self, solver: "CondensedSolver", plan: _Plan, inverse, X, Call, A, reduced):
         self.solver, self.plan = solver, plan
         self._inverse, self._X, self._Call, self._A = inverse, X, Call, A
-        self._reduced = reduced  # ('dense', lu, piv) or ('sparse', SuperLU)
-        self._parity = parity
+        self._reduced = reduced
         self._sign = None
         self.shape = (solver.n + plan.k,) * 2
 
-    # ------------------------------------------------------------------ solves
-    def _reduced_solve(self, rhs, transpose: bool):
-        if self._reduced[0] == "dense":
-            x, info = lapack.dgetrs(self._reduced[1], self._reduced[2], rhs, trans=1 if transpose else 0)
-            return x
-        return _superlu_solve(self._reduced[1], rhs, "T" if transpose else "N")
+    def _matrix_rhs(self, rhs, permutation):
+        b = np.asarray(rhs, dtype=float)
+        if b.shape[0] != self.shape[0] or b.ndim > 2:
+            raise ValueError(f"rhs must have shape ({self.shape[0]},) or ({self.shape[0]}, p), got {b.shape}")
+        vector = b.ndim == 1
+        return b.reshape(b.shape[0], -1)[permutation], vector
 
     def solve(self, rhs):
-        """x with M x = rhs."""
+        """x with M x = rhs.
+
+        Raises
+        ------
+        SingularMatrixError
+            If the solution is not finite.
+        """
         st, plan = self.solver.structure, self.plan
-        b = np.asarray(rhs, dtype=float)
-        vector = b.ndim == 1
-        b = b.reshape(b.shape[0], -1)
-        if b.shape[0] != self.shape[0]:
-            raise ValueError(f"rhs must have {self.shape[0]} rows, got {b.shape[0]}")
-        N, n_x = st.N, st.n_x
-        y1 = self._inverse @ b[st.local_rows]  # (N, m, p)
-        t = self._Call @ y1  # (N, n_c, p)
-        b2 = b[self.solver.red_rows[plan.k]]  # (n_r, p), a copy
-        b2[plan.cont_slice] -= t[:, :n_x].reshape(N * n_x, -1)
+        N, n_x, n_local = st.N, st.n_x, plan.n_local
+        b, vector = self._matrix_rhs(rhs, plan.row_perm)  # [local rows | reduced rows], a copy
+        p = b.shape[1]
+        y1 = self._inverse @ b[:n_local].reshape(N, st.m, p)  # A^-1 b1
+        t = self._Call @ y1  # C A^-1 b1, by interval
+        b2 = b[n_local:]
+        b2[plan.cont_slice] -= t[:, :n_x].reshape(N * n_x, p)
         b2[plan.dense_red] -= t[:, n_x:].sum(axis=0)
-        x2 = self._reduced_solve(b2, False)
+        x2 = self._reduced.solve(b2, False)
         X = self._X
-        x1 = y1 - X[:, :, :n_x] @ x2[:N * n_x].reshape(N, n_x, -1) - X[:, :, n_x:] @ x2[(N + 1) * n_x:]
-        x = np.empty_like(b)
-        x[st.q_cols.ravel()] = x1.reshape(-1, b.shape[1])
-        x[self.solver.red_cols[plan.k]] = x2
+        x1 = y1 - X[:, :, :n_x] @ x2[:N * n_x].reshape(N, n_x, p) - X[:, :, n_x:] @ x2[(N + 1) * n_x:]
+        x = np.concatenate([x1.reshape(n_local, p), x2])[plan.col_inverse]
         if not np.all(np.isfinite(x)):
             raise SingularMatrixError("linear solve produced non-finite values")
         return x[:, 0] if vector else x
 
     def solve_transposed(self, rhs):
-        """y with M^T y = rhs."""
+        """y with M^T y = rhs.
+
+        Raises
+        ------
+        SingularMatrixError
+            If the solution is not finite.
+        """
         st, plan = self.solver.structure, self.plan
-        c = np.asarray(rhs, dtype=float)
-        vector = c.ndim == 1
-        c = c.reshape(c.shape[0], -1)
-        if c.shape[0] != self.shape[0]:
-            raise ValueError(f"rhs must have {self.shape[0]} rows, got {c.shape[0]}")
-        N, n_x = st.N, st.n_x
-        c1 = c[st.q_cols]  # (N, m, p)
-        u = np.swapaxes(self._X, 1, 2) @ c1  # (N, r, p) = B^T A^-T c1
-        c2 = c[self.solver.red_cols[plan.k]]
-        c2[:N * n_x] -= u[:, :n_x].reshape(N * n_x, -1)
+        N, n_x, n_local = st.N, st.n_x, plan.n_local
+        c, vector = self._matrix_rhs(rhs, plan.col_perm)  # [stage cols | reduced cols]
+        p = c.shape[1]
+        c1 = c[:n_local].reshape(N, st.m, p)
+        u = np.swapaxes(self._X, 1, 2) @ c1  # B^T A^-T c1 by interval: (s_i, gamma) parts
+        c2 = c[n_local:]
+        c2[:N * n_x] -= u[:, :n_x].reshape(N * n_x, p)
         c2[(N + 1) * n_x:] -= u[:, n_x:].sum(axis=0)
-        y2 = self._reduced_solve(c2, True)
-        Call_T = np.swapaxes(self._Call, 1, 2)  # (N, m, n_c)
-        w = Call_T[:, :, :n_x] @ y2[plan.cont_slice].reshape(N, n_x, -1) + Call_T[:, :, n_x:] @ y2[plan.dense_red]
+        y2 = self._reduced.solve(c2, True)
+        Call_T = np.swapaxes(self._Call, 1, 2)
+        w = Call_T[:, :, :n_x] @ y2[plan.cont_slice].reshape(N, n_x, p) + Call_T[:, :, n_x:] @ y2[plan.dense_red]
         y1 = np.swapaxes(self._inverse, 1, 2) @ (c1 - w)
-        y = np.empty_like(c)
-        y[st.local_rows.ravel()] = y1.reshape(-1, c.shape[1])
-        y[self.solver.red_rows[plan.k]] = y2
+        y = np.concatenate([y1.reshape(n_local, p), y2])[plan.row_inverse]
         if not np.all(np.isfinite(y)):
             raise SingularMatrixError("linear solve produced non-finite values")
         return y[:, 0] if vector else y
 
-    # ------------------------------------------------------------------ determinant
     def determinant_sign(self) -> int:
-        """sign det M (+1 or -1; 0 for an exactly zero pivot)."""
+        """sign det M: (sign of the reordering) prod_i sign det A_i * sign det S (0 for a zero pivot)."""
         if self._sign is None:
             signs, _ = np.linalg.slogdet(self._A)
-            blocks = -1 if np.count_nonzero(signs < 0) % 2 else 1
             if np.any(signs == 0):
-                blocks = 0
-            if self._reduced[0] == "dense":
-                lu, piv = self._reduced[1], self._reduced[2]
-                diagonal = np.diagonal(lu)
-                if np.any(diagonal == 0.0):
-                    reduced = 0
-                else:
-                    swaps = np.count_nonzero(piv != np.arange(piv.size)) + np.count_nonzero(diagonal < 0)
-                    reduced = -1 if swaps % 2 else 1
+                self._sign = 0
             else:
-                reduced = lu_determinant_sign(self._reduced[1])
-            self._sign = int(self._parity * blocks * reduced)
+                blocks = -1 if np.count_nonzero(signs < 0) % 2 else 1
+                self._sign = int(self.solver.structure.parity * blocks * self._reduced.determinant_sign())
         return self._sign
 
 
 class SuperLUFactorization:
-    """The same interface on SuperLU factors of the full (bordered) matrix (fallback)."""
+    """The same interface on SuperLU factors of the full (bordered) matrix (the fallback)."""
 
     def __init__(self, lu, n_total: int):
-        self._lu = lu  # BorderedLU (k > 0) or SuperLU (k = 0)
+        self._lu = lu  # continuation.linalg.BorderedLU (k > 0) or SuperLU (k = 0)
         self.shape = (n_total, n_total)
 
     def solve(self, rhs):
@@ -358,6 +453,11 @@ class CondensedSolver:
     ValueError
         If the pattern has entries outside the interval structure (e.g. a collocation row
         coupled to another interval).
+
+    Notes
+    -----
+    An instance is also the factory expected by ``continuation.Problem(linear_solver=...)``:
+    ``solver(jacobian_values, border_columns, border_rows, corner)``.
     """
 
     def __init__(self, layout, pattern, *, dense_limit: int = DENSE_LIMIT, permc_spec: str = "NATURAL",
@@ -369,26 +469,28 @@ class CondensedSolver:
         self.permc_spec = permc_spec
         self._plans: Dict[int, _Plan] = {}
         self._assemblers: Dict[int, BorderedAssembler] = {}
-        self.red_rows: Dict[int, np.ndarray] = {}
-        self.red_cols: Dict[int, np.ndarray] = {}
 
     @classmethod
     def from_bvp(cls, bvp, **kwargs) -> "CondensedSolver":
+        """Solver for the Jacobian pattern of a :class:`shells.collocation.CompiledBVP`."""
         return cls(bvp.layout, bvp.jacobian_pattern, **kwargs)
 
+    def matches(self, pattern) -> bool:
+        """True when ``pattern`` (rows, colind) is the pattern this solver was built for."""
+        rows, colind = self.structure.pattern
+        return np.array_equal(rows, pattern[0]) and np.array_equal(colind, pattern[1])
+
     def plan(self, k: int) -> _Plan:
+        """Index maps for k borders (built on first use)."""
         if k not in self._plans:
-            st = self.structure
-            self._plans[k] = _Plan(st, k, self.dense_limit)
-            self.red_rows[k] = np.concatenate([st.red_rows, self.n + np.arange(k)])
-            self.red_cols[k] = np.concatenate([st.red_cols, self.n + np.arange(k)])
+            self._plans[k] = _Plan(self.structure, k, self.dense_limit)
         return self._plans[k]
 
     def __call__(self, jacobian_values, border_columns=None, border_rows=None, corner=None):
         return self.factorize(jacobian_values, border_columns, border_rows, corner)
 
     def factorize(self, jacobian_values, border_columns=None, border_rows=None, corner=None):
-        """Factorise M = [[J, border_columns], [border_rows, corner]] (or J when no borders).
+        """Factorise M = [[J, border_columns], [border_rows, corner]] (or J without borders).
 
         Parameters
         ----------
@@ -400,8 +502,8 @@ class CondensedSolver:
 
         Returns
         -------
-        CondensedFactorization (or SuperLUFactorization when a stage block is singular or
-        ill-conditioned)
+        CondensedFactorization, or SuperLUFactorization when a stage block is singular or
+        ill-conditioned.
 
         Raises
         ------
@@ -409,8 +511,7 @@ class CondensedSolver:
             Non-finite entries, or a singular reduced matrix.
         """
         values = np.asarray(jacobian_values, dtype=float)
-        st = self.structure
-        n = self.n
+        st, n = self.structure, self.n
         if border_columns is None:
             k = 0
         else:
@@ -418,9 +519,10 @@ class CondensedSolver:
             k = border_columns.shape[1]
             border_rows = np.asarray(border_rows, dtype=float).reshape(k, n)
             corner = np.asarray(corner, dtype=float).reshape(k, k)
-        if not (np.all(np.isfinite(values)) and (k == 0 or (np.all(np.isfinite(border_columns))
-                                                            and np.all(np.isfinite(border_rows))
-                                                            and np.all(np.isfinite(corner))))):
+            if not (np.isfinite(border_columns).all() and np.isfinite(border_rows).all()
+                    and np.isfinite(corner).all()):
+                raise SingularMatrixError("matrix has non-finite entries")
+        if not np.isfinite(values).all():
             raise SingularMatrixError("matrix has non-finite entries")
         plan = self.plan(k)
         N, n_x, m = st.N, st.n_x, st.m
@@ -441,11 +543,12 @@ class CondensedSolver:
             inverse = np.linalg.inv(A)
         except np.linalg.LinAlgError:
             return self._fallback(values, border_columns, border_rows, corner, k)
-        condition = np.abs(A).sum(axis=1).max(axis=1) * np.abs(inverse).sum(axis=1).max(axis=1)
-        if not (np.all(np.isfinite(condition)) and condition.max() <= BLOCK_CONDITION_LIMIT):
+        # max|A| max|A^-1| bounds the condition numbers of all blocks (up to a factor m)
+        condition = float(np.max(np.abs(A))) * float(np.max(np.abs(inverse)))
+        if not condition <= BLOCK_CONDITION_LIMIT:  # also catches nan
             return self._fallback(values, border_columns, border_rows, corner, k)
-        X = inverse @ Bloc  # (N, m, r)
-        correction = Call @ X  # (N, n_c, r)
+        X = inverse @ Bloc  # A^-1 B by interval: (N, m, r)
+        correction = Call @ X  # C A^-1 B by interval: (N, n_c, r)
         if plan.dense:
             S = buffer[oS:].reshape((n_r, n_r), order="F")
             if k:
@@ -456,12 +559,7 @@ class CondensedSolver:
             flat[plan.pos1] -= correction[:, :, :n_x].ravel()
             flat[plan.pos2] -= correction[:, :n_x, n_x:].ravel()
             flat[plan.pos3] -= correction[:, n_x:, n_x:].sum(axis=0).ravel()
-            lu, piv, info = lapack.dgetrf(S, overwrite_a=1)
-            if info > 0:
-                raise SingularMatrixError(f"reduced matrix is exactly singular (zero pivot {info})")
-            if info < 0:
-                raise ValueError(f"illegal argument {-info} to dgetrf")
-            reduced = ("dense", lu, piv)
+            reduced = _ReducedDense(S)
         else:
             parts = [values[plan.src_S]]
             if k:
@@ -469,16 +567,12 @@ class CondensedSolver:
             parts += [-correction[:, :, :n_x][plan.mask1], -correction[:, :n_x, n_x:][plan.mask2],
                       -np.broadcast_to(correction[:, n_x:, n_x:].sum(axis=0), plan.mask3.shape)[plan.mask3]]
             data = np.bincount(plan.slots, weights=np.concatenate(parts), minlength=plan.nnz)
-            matrix = sparse.csc_matrix((data, plan.indices, plan.indptr), shape=(n_r, n_r))
-            try:
-                lu = sparse_linalg.splu(matrix, permc_spec=self.permc_spec)
-            except RuntimeError as error:
-                raise SingularMatrixError(str(error)) from error
-            reduced = ("sparse", lu)
-        return CondensedFactorization(self, plan, inverse, X, Call, A, reduced, st.parity)
+            reduced = _ReducedSuperLU(plan, data, self.permc_spec)
+        return CondensedFactorization(self, plan, inverse, X, Call, A, reduced)
 
     # ------------------------------------------------------------------ fallback
     def _fallback(self, values, border_columns, border_rows, corner, k):
+        """SuperLU on the full matrix (a stage block is singular or ill-conditioned)."""
         rows, colind = self.structure.pattern
         if k == 0:
             matrix = sparse.csc_matrix((values, rows, colind), shape=(self.n, self.n))
@@ -490,8 +584,11 @@ class CondensedSolver:
 
 
 def condensed_solver(bvp) -> Optional[CondensedSolver]:
-    """The :class:`CondensedSolver` of a compiled BVP, built once and cached on it (None if the
-    pattern does not have the interval structure)."""
+    """The :class:`CondensedSolver` of a compiled BVP, built once and cached on it.
+
+    Returns None if the Jacobian pattern does not have the interval structure (the callers
+    then use SuperLU).
+    """
     solver = getattr(bvp, "_condensed_solver", False)
     if solver is False:
         try:
