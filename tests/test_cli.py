@@ -48,3 +48,9 @@ def test_console_script_help_documents_the_options():
     assert result.returncode == 0
     for option in ("--model", "--alpha", "--rho", "--stretch-max", "--out", "--plot", "--tol", "--pressure-stop"):
         assert option in result.stdout
+
+
+def test_figures_command_writes_the_analytic_figures(tmp_path, capsys):
+    assert main(["figures", "--out", str(tmp_path), "--only", "fig3,fig4"]) == 0
+    assert (tmp_path / "fig3.png").stat().st_size > 10_000 and (tmp_path / "fig4.png").exists()
+    assert main(["figures", "--out", str(tmp_path), "--only", "fig99"]) != 0

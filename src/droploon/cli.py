@@ -87,6 +87,18 @@ def cmd_trace(args) -> int:
     return 0
 
 
+def cmd_figures(args) -> int:
+    from figures.paper import FIGURES, all_figures
+
+    only = args.only.split(",") if args.only else None
+    unknown = sorted(set(only or ()) - set(FIGURES))
+    if unknown:
+        raise ValueError(f"unknown figure(s) {unknown}; choose from {list(FIGURES)}")
+    for path in all_figures(args.out, only=only):
+        print(f"wrote {path}")
+    return 0
+
+
 def _stretch_list(text: str):
     try:
         values = [float(v) for v in text.split(",") if v.strip()]
@@ -133,6 +145,11 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--plot", help="write a plot of DeltaP_hat(lambda_A) to this PNG file")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.set_defaults(func=cmd_trace)
+
+    f = sub.add_parser("figures", help="regenerate the paper's figures (PNG) from the package")
+    f.add_argument("--out", default="figures", help="output directory (default: figures)")
+    f.add_argument("--only", help="comma-separated subset, e.g. fig3,fig6 (default: all)")
+    f.set_defaults(func=cmd_figures)
     return parser
 
 
