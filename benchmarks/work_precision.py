@@ -340,7 +340,7 @@ def branch_runs(cfg, refs, drv, run_auto, bar):
 
 
 # ============================================================================ 4. robustness (deflation)
-NEAR = 1e-2  # |lambda_A(end) - lambda_A,c| for "ends near the critical stretch"
+NEAR = 1e-3  # |lambda_A(end) - lambda_A,c| for "ends near the critical stretch"
 
 
 def _classify(any_negative: bool, lam_end, lam_c) -> str:
@@ -490,8 +490,8 @@ def uniform_settings(records, points):
     return out
 
 
-def recommended_default(records, points):
-    """(d, N, mesh) of the non-adaptive collocation reaching TARGET everywhere with the smallest max time."""
+def recommended_default(records, points, target=TARGET):
+    """(d, N, mesh) of the non-adaptive collocation reaching ``target`` everywhere with the smallest max time."""
     keys = {pt["key"] for pt in points}
     by_cfg = {}
     for r in records:
@@ -499,14 +499,14 @@ def recommended_default(records, points):
             by_cfg.setdefault(_config_key(r), []).append(r)
     rows = []
     for cfg_key, recs in by_cfg.items():
-        good = {r["point"] for r in recs if r["converged"] and math.isfinite(r["error"]) and r["error"] <= TARGET}
+        good = {r["point"] for r in recs if r["converged"] and math.isfinite(r["error"]) and r["error"] <= target}
         rows.append({"config": cfg_key, "config_raw": recs[0]["config"], "all_reach_target": good >= keys,
                      "n_reaching": len(good & keys), "max_time": max(r["time"] for r in recs),
                      "max_error": max((r["error"] for r in recs), key=lambda e: e if math.isfinite(e) else math.inf)})
     ok = sorted([r for r in rows if r["all_reach_target"]], key=lambda r: r["max_time"])
     d = shells.DEFAULT_DISCRETISATION
     current = next((r for r in rows if r["config"] == f"d={d.degree} N={d.intervals} {d.mesh}"), None)
-    return {"best": ok[0] if ok else None, "ranking": ok[:8], "current_default": current,
+    return {"target": target, "best": ok[0] if ok else None, "ranking": ok[:8], "current_default": current,
             "current_default_name": f"d={d.degree} N={d.intervals} {d.mesh}"}
 
 
@@ -585,10 +585,12 @@ def plot(path: Path, records, points, skipped, cfg):
                     rs_ = sorted([r for r in recs if r["family"] == fam and r["config"]["degree"] == d and r["converged"]],
                                  key=lambda r: r["config"]["intervals"])
                     if rs_:
+                        main = fam == "collocation graded"
                         ax.plot([r["time"] * 1e3 for r in rs_], [max(r["error"], floor) for r in rs_], ls=ls, marker=mk,
-                                ms=3, lw=1, color=color[d])
+                                ms=3 if main else 2.5, lw=1.3 if main else 0.8, alpha=1.0 if main else 0.55, color=color[d])
             for fam, col, mk in (("shooting", "tab:red", "s"), ("solve_bvp", "tab:orange", "D")):
-                rs_ = sorted([r for r in recs if r["family"] == fam and r["converged"]], key=lambda r: r["time"])
+                rs_ = sorted([r for r in recs if r["family"] == fam and r["converged"]],
+                             key=lambda r: -r["config"].get("rtol", r["config"].get("tol", 0.0)))  # in tolerance order
                 if rs_:
                     ax.plot([r["time"] * 1e3 for r in rs_], [max(r["error"], floor) for r in rs_], ls="-", marker=mk, ms=4,
                             lw=1.2, color=col)
@@ -684,6 +686,13 @@ def markdown(data) -> str:
         L.append(f"Current default ({rec['current_default_name']}) is not in the measured set.\n")
     if rec["ranking"]:
         L.append("Runners-up: " + "; ".join(f"{r['config']} ({fmt_time(r['max_time'])})" for r in rec["ranking"][1:6]) + "\n")
+    m10 = data.get("recommended_default_margin10", {}).get("best")
+    if m10:
+        L.append(f"With a 10x safety margin (error <= {TARGET / 10:g} at every point): **{m10['config']}**, max time "
+                 f"{fmt_time(m10['max_time'])}, max error {fmt_err(m10['max_error'])}. Runners-up: "
+                 + "; ".join(f"{r['config']} ({fmt_time(r['max_time'])})" for r in data["recommended_default_margin10"]["ranking"][1:4]) + "\n")
+    L.append("Timing noise: the machine is shared (see the load average above); differences below ~15% between "
+             "configurations are not significant.\n")
     # builds
     b = data["builds"]
     if b:
@@ -717,7 +726,7 @@ def markdown(data) -> str:
                  f"{r['median_steps']:.0f} | {fmt_time(r['median_time_per_step'])} | {fmt_err(r['max_error'])} |")
     L.append("")
     L.append("### Per branch: shells.trace (tol 1e-8) against the fastest AUTO-07p run reaching the same accuracy\n")
-    L.append("| branch | trace time | steps | per step | error | fastest AUTO with error ≤ trace's (or ≤ 1e-8) | AUTO time | steps | per step | error | time ratio trace/AUTO | per-step ratio |\n|---|---|---|---|---|---|---|---|---|---|---|---|")
+    L.append("| branch | trace time | steps | per step | error | fastest AUTO with error ≤ 1e-8 (or ≤ the trace's, if larger) | AUTO time | steps | per step | error | time ratio trace/AUTO | per-step ratio |\n|---|---|---|---|---|---|---|---|---|---|---|---|")
     for row in data["branch_vs_auto"]:
         t, a = row["trace"], row.get("auto")
         tr_cells = f"{fmt_time(t.get('time'))} | {t.get('steps', '–')} | {fmt_time(t.get('time_per_step'))} | {fmt_err(t.get('error'))}"
@@ -747,7 +756,9 @@ def markdown(data) -> str:
         wrong = f"**{d['wrong']}**" if d["wrong"] else "0"
         L.append(f"| {label} | {d['critical']}/{d['branches']} | {d['early']} | {wrong} | {d['failed']} | {d['interior_compression']} |")
     L.append("")
-    L.append("| branch | method | end λ_A | end − λ_A,c | end ΔP̂ | end apex stress | min σ (end) | ending |\n|---|---|---|---|---|---|---|---|")
+    L.append("min σ: over the stored profiles of all deflation points for shells.trace, of the last point otherwise "
+             "(AUTO: min σ_s over its mesh).\n")
+    L.append("| branch | method | end λ_A | end − λ_A,c | end ΔP̂ | end apex stress | min σ | ending |\n|---|---|---|---|---|---|---|---|")
     for r in data["deflation"]:
         c = r["config"]
         label = r["method"] + (f" p_min={c['p_min']:g}" if "p_min" in c else "")
@@ -873,6 +884,7 @@ def main(argv=None) -> int:
     data["fastest_per_point"] = fastest_per_point(eq, points)
     data["uniform_settings"] = uniform_settings(eq, points)
     data["recommended_default"] = recommended_default(eq, points)
+    data["recommended_default_margin10"] = recommended_default(eq, points, TARGET / 10)
     data["branch_summary"] = branch_summary(data.get("branches", []))
     data["branch_vs_auto"] = branch_vs_auto(data.get("branches", []))
     data["robustness"] = robustness_summary(data.get("branches", []), data.get("deflation", []))
@@ -899,7 +911,11 @@ def main(argv=None) -> int:
     print(md)
     if rec["best"]:
         print(f"Recommended default (fastest (d, N, mesh) reaching {TARGET:g} in DeltaP_hat at every grid point): "
-              f"{rec['best']['config']}  (max time over the grid {fmt_time(rec['best']['max_time'])})")
+              f"{rec['best']['config']}  (max time over the grid {fmt_time(rec['best']['max_time'])}, "
+              f"max error {fmt_err(rec['best']['max_error'])})")
+        m10 = data["recommended_default_margin10"]["best"]
+        if m10:
+            print(f"  with a 10x margin ({TARGET / 10:g} everywhere): {m10['config']}  (max time {fmt_time(m10['max_time'])})")
     else:
         print(f"No (d, N, mesh) reaches {TARGET:g} at every grid point")
     if data["package_wrong_endings"]:

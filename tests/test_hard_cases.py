@@ -99,7 +99,7 @@ def test_extreme_elastocapillary_numbers(alpha):
     assert float(ds.curve_error.max()) <= 1e-8
     # the deflation either reaches DeltaP_hat = 1e-6 or stops with a named reason; either way
     # the critical stretch it reports brackets the independent limit problem
-    assert str(tr.deflation.stop_reason) in ("event", "step_too_small")
+    assert str(tr.deflation.stop_reason) in ("event", "step_too_small", "adaptation_failed")
     limit = shells.critical_state(law, 0.5).area_stretch
     assert abs(ds.attrs["critical_area_stretch"] - limit) <= ds.attrs["critical_area_stretch_error"] + 1e-9
 

@@ -55,8 +55,7 @@ class FoldTestFunction:
 
     def evaluate(self, problem, theta, u, p, linearization):
         n = problem.n
-        lu = problem.bordered_assembler(1).factorize(linearization.jacobian_values, self.b, self.c, 0.0,
-                                                     self.permc_spec)
+        lu = problem.factorize(linearization.jacobian_values, self.b, self.c, 0.0, self.permc_spec)
         unit = np.zeros(n + 1)
         unit[n] = 1.0
         direct = lu.solve(unit)
@@ -102,8 +101,8 @@ class MonitorFoldTestFunction:
         column_border = np.column_stack([linearization.parameter_derivative, self.b[:n]])
         row_border = np.vstack([m_x[:n], self.c[:n]])
         corner = np.array([[m_x[n], self.b[n]], [self.c[n], 0.0]])
-        lu = problem.bordered_assembler(2).factorize(
-            linearization.jacobian_values, column_border, row_border, corner, self.permc_spec)
+        lu = problem.factorize(linearization.jacobian_values, column_border, row_border, corner,
+                               self.permc_spec)
         unit = np.zeros(n + 2)
         unit[n + 1] = 1.0
         direct = lu.solve(unit)

@@ -13,6 +13,11 @@ rows are scaled by powers of two (:func:`border_row_scales`) so that SuperLU's p
 pivoting does not select them early (which would fill the factors densely); solves are
 refined once and checked by their backward error, with an unscaled refactorisation as a
 fallback (:class:`BorderedLU`).
+
+A problem may supply its own structured solver (``Problem(linear_solver=...)``, e.g. the
+static condensation of collocation Jacobians); :class:`CustomFactorization` adapts its
+factorisations to the interface used by the engine (``solve(rhs, transpose=False)``,
+``determinant_sign()``), with SuperLU as the fallback for transposed solves.
 """
 from __future__ import annotations
 
@@ -29,6 +34,9 @@ __all__ = [
     "solve",
     "permutation_parity",
     "lu_determinant_sign",
+    "PlainLU",
+    "CustomFactorization",
+    "jacobian_product",
 ]
 
 
@@ -290,3 +298,58 @@ class BorderedAssembler:
         scales = border_row_scales(j_values, row_border, n)
         matrix = self.assemble(j_values, column_border, scales[:, None] * row_border, scales[:, None] * corner)
         return BorderedLU(matrix, scales, n, permc_spec)
+
+
+class PlainLU:
+    """SuperLU factors of J itself with the interface of :class:`BorderedLU`."""
+
+    def __init__(self, matrix: sparse.csc_matrix, permc_spec: str = "COLAMD"):
+        self.lu = factorize(matrix, permc_spec)
+
+    def solve(self, rhs: np.ndarray, transpose: bool = False) -> np.ndarray:
+        return solve(self.lu, rhs, transpose)
+
+    def determinant_sign(self) -> int:
+        return lu_determinant_sign(self.lu)
+
+
+class CustomFactorization:
+    """Adapter of a factorisation returned by a problem's ``linear_solver`` factory.
+
+    The wrapped object provides ``solve(rhs)`` and ``determinant_sign()`` and optionally
+    ``solve_transposed(rhs)``; without the latter, transposed solves refactorise the matrix
+    with SuperLU (``fallback()`` returns such a factorisation).  Non-finite solutions and
+    ``numpy.linalg.LinAlgError`` raise :class:`SingularMatrixError`.
+    """
+
+    def __init__(self, factorization, fallback):
+        self.factorization = factorization
+        self._fallback = fallback
+        self._superlu = None
+
+    def solve(self, rhs: np.ndarray, transpose: bool = False) -> np.ndarray:
+        try:
+            if transpose:
+                if hasattr(self.factorization, "solve_transposed"):
+                    solution = self.factorization.solve_transposed(rhs)
+                else:
+                    if self._superlu is None:
+                        self._superlu = self._fallback()
+                    solution = self._superlu.solve(rhs, transpose=True)
+            else:
+                solution = self.factorization.solve(rhs)
+        except np.linalg.LinAlgError as error:
+            raise SingularMatrixError(str(error)) from error
+        solution = np.asarray(solution, dtype=float)
+        if not np.all(np.isfinite(solution)):
+            raise SingularMatrixError("linear solve produced non-finite values")
+        return solution
+
+    def determinant_sign(self) -> int:
+        return int(self.factorization.determinant_sign())
+
+
+def jacobian_product(rows: np.ndarray, columns: np.ndarray, values: np.ndarray, vector: np.ndarray,
+                     n: int) -> np.ndarray:
+    """J v from the nonzeros of J (``rows``, ``columns``: coordinates of every nonzero)."""
+    return np.bincount(rows, weights=values * vector[columns], minlength=n)

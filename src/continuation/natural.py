@@ -11,7 +11,7 @@ from typing import Optional
 
 import numpy as np
 
-from .linalg import SingularMatrixError, factorize, lu_determinant_sign, solve
+from .linalg import SingularMatrixError
 from .newton import natural_newton
 from .options import ContinuationOptions
 from .palc import _Tracer, validate_run
@@ -74,12 +74,12 @@ def natural_continuation(problem: Problem, u0, p_values, options: Optional[Conti
                 break
             linearization = result.linearization
             try:
-                lu = factorize(problem.jacobian_matrix(linearization.jacobian_values), options.permc_spec)
-                du_dp = solve(lu, -linearization.parameter_derivative)
+                lu = problem.factorize(linearization.jacobian_values, permc_spec=options.permc_spec)
+                du_dp = lu.solve(-linearization.parameter_derivative)
             except SingularMatrixError as error:
                 branch.stop_reason, branch.stop_message = StopReason.SINGULAR, f"F_u singular at p={p:.10g}: {error}"
                 break
-            det_sign_jacobian = lu_determinant_sign(lu)
+            det_sign_jacobian = lu.determinant_sign()
             if index + 1 < p_values.size and p_values[index + 1] != p:
                 direction = np.sign(p_values[index + 1] - p)
             tangent = direction * tracer.metric.normalize(np.append(du_dp, 1.0))

@@ -19,7 +19,7 @@ from typing import Optional
 
 import numpy as np
 
-from .linalg import SingularMatrixError, factorize, solve
+from .linalg import SingularMatrixError
 from .problem import Linearization, Problem
 
 __all__ = ["NewtonResult", "natural_newton", "bordered_newton"]
@@ -48,6 +48,10 @@ class NewtonResult:
         Human-readable outcome.
     constraint_value : float
         Value of the scalar constraint at the returned point (bordered solver only).
+    factorization : object or None
+        Bordered solver: the factorisation of the last iteration's matrix
+        [[F_u, F_p], [g_x^T]] (at the point before the last update), which the tangent at a
+        converged point can reuse; ``factorization_row`` is the g_x it was built with.
     """
 
     converged: bool
@@ -60,6 +64,8 @@ class NewtonResult:
     singular: bool = False
     message: str = ""
     constraint_value: float = 0.0
+    factorization: object = None
+    factorization_row: Optional[np.ndarray] = None
 
 
 def _at_rounding_floor(residual_norm: float, step_norm: float, tol: float, step_tol: float) -> bool:
@@ -114,8 +120,8 @@ def natural_newton(problem: Problem, u0: np.ndarray, p: float, theta: np.ndarray
         if iteration == max_iter:
             break
         try:
-            lu = factorize(problem.jacobian_matrix(linearization.jacobian_values), permc_spec)
-            du = solve(lu, -linearization.residual)
+            lu = problem.factorize(linearization.jacobian_values, permc_spec=permc_spec)
+            du = lu.solve(-linearization.residual)
         except SingularMatrixError as error:
             return NewtonResult(False, u, p, iteration, residual_norm, step_norm, linearization, True,
                                 f"singular Jacobian F_u at iteration {iteration + 1}: {error}")
@@ -156,10 +162,10 @@ def bordered_newton(problem: Problem, u0: np.ndarray, p0: float, theta: np.ndarr
     n = problem.n
     u = np.array(u0, dtype=float)
     p = float(p0)
-    assembler = problem.bordered_assembler(1)
     linearization = problem.linearize(u, p, theta)
     step_norm = np.inf
     value = np.nan
+    lu, lu_row = None, None
     for iteration in range(max_iter + 1):
         residual_norm = linearization.residual_norm
         if not linearization.is_finite():
@@ -176,12 +182,14 @@ def bordered_newton(problem: Problem, u0: np.ndarray, p0: float, theta: np.ndarr
         if iteration > 0 and step_norm <= step_tol and abs(value) <= max(tol, 1e3 * tol * (residual_norm > tol)) and (
                 residual_norm <= tol or _at_rounding_floor(residual_norm, step_norm, tol, step_tol)):
             return NewtonResult(True, u, p, iteration, residual_norm, step_norm, linearization,
-                                message=f"converged in {iteration} iterations", constraint_value=value)
+                                message=f"converged in {iteration} iterations", constraint_value=value,
+                                factorization=lu, factorization_row=lu_row)
         if iteration == max_iter:
             break
         try:
-            lu = assembler.factorize(linearization.jacobian_values, linearization.parameter_derivative,
-                                     gradient[:n], gradient[n], permc_spec)
+            lu = problem.factorize(linearization.jacobian_values, linearization.parameter_derivative,
+                                   gradient[:n], gradient[n], permc_spec)
+            lu_row = gradient
             dx = lu.solve(-np.append(linearization.residual, value))
         except SingularMatrixError as error:
             return NewtonResult(False, u, p, iteration, residual_norm, step_norm, linearization, True,

@@ -1,8 +1,9 @@
 """Pseudo-arclength continuation: the main loop.
 
 One step: tangent predictor -> bordered Newton corrector -> tangent at the new point
-(one extra LU, which also gives every determinant sign) -> branch-jump guard -> event
-detection and location -> record -> optional adaptation -> step-size update.
+(from the LU of the corrector's last iteration, refined once, which also gives every
+determinant sign) -> branch-jump guard -> event detection and location -> record ->
+optional adaptation -> step-size update.
 """
 from __future__ import annotations
 
@@ -86,8 +87,12 @@ class _Tracer:
     # ------------------------------------------------------------------ states
     def make_state(self, result: NewtonResult, border_row: np.ndarray, orientation: int = 1) -> PointState:
         """PointState from a converged solve; raises SingularMatrixError if no tangent."""
+        reuse = None
+        if result.factorization is not None and result.factorization_row is not None and \
+                np.array_equal(result.factorization_row, border_row):
+            reuse = result.factorization  # the corrector's last bordered matrix (AUTO's trick)
         tangent = compute_tangent(self.problem, result.linearization, border_row, self.metric,
-                                  self.options.permc_spec, orientation)
+                                  self.options.permc_spec, orientation, factorization=reuse)
         values, gradients = self.problem.scalar_values_and_gradients(result.u, result.p, self.theta)
         return PointState(result.u, result.p, tangent.tangent, tangent.det_sign_augmented,
                           result.linearization, values, gradients, result.iterations, result.residual_norm)

@@ -15,6 +15,11 @@ sign of det [[F_u, F_p], [r^T]]; by linearity in the last row
 so the signs of det F_u (q = e_p) and of the extended Jacobian of a monitor
 (q = grad m) follow from that single factorisation: sign det F_u = s * sign(t_p) and
 sign det [[F_u, F_p], [m_x]] = s * sign(dm/ds), with s = sign det [[F_u, F_p], [(W t)^T]].
+
+After a pseudo-arclength corrector the bordered matrix of its last iteration (same border
+row r, F_u and F_p one Newton update before the converged point) can be reused, as in AUTO:
+the solve is followed by one step of iterative refinement with the matrix at the converged
+point, which makes the tangent exact up to O(|dx|^2) (dx: the last Newton update).
 """
 from __future__ import annotations
 
@@ -45,7 +50,7 @@ class TangentResult:
 
 def compute_tangent(problem: Problem, linearization: Linearization, border_row: np.ndarray,
                     metric: ArclengthMetric, permc_spec: str = "COLAMD",
-                    orientation: int = 1) -> TangentResult:
+                    orientation: int = 1, factorization=None) -> TangentResult:
     """Null vector of [F_u, F_p] bordered by ``border_row``, normalised in ``metric``.
 
     Parameters
@@ -58,6 +63,10 @@ def compute_tangent(problem: Problem, linearization: Linearization, border_row: 
     metric : ArclengthMetric
     permc_spec : str
     orientation : {+1, -1}
+    factorization : object, optional
+        Factorisation of [[F_u', F_p'], [r^T]] with F_u', F_p' close to those of
+        ``linearization`` (the corrector's last iteration); reused with one refinement step
+        instead of a new factorisation.
 
     Returns
     -------
@@ -69,12 +78,19 @@ def compute_tangent(problem: Problem, linearization: Linearization, border_row: 
         When the bordered matrix is singular (e.g. at a branch point).
     """
     n = problem.n
-    lu = problem.bordered_assembler(1).factorize(
-        linearization.jacobian_values, linearization.parameter_derivative, border_row[:n], border_row[n],
-        permc_spec)
     unit = np.zeros(n + 1)
     unit[n] = 1.0
-    z = lu.solve(unit)
+    if factorization is not None:
+        lu = factorization
+        z = lu.solve(unit)
+        # one refinement step with the bordered matrix at the point itself
+        product = np.append(problem.jacobian_product(linearization.jacobian_values, z[:n])
+                            + linearization.parameter_derivative * z[n], np.dot(border_row, z))
+        z = z + lu.solve(unit - product)
+    else:
+        lu = problem.factorize(linearization.jacobian_values, linearization.parameter_derivative,
+                               border_row[:n], border_row[n], permc_spec)
+        z = lu.solve(unit)
     tangent = orientation * metric.normalize(z)
     # r . z = 1 > 0, hence sign(r . t) = orientation and, by linearity in the last row,
     # sign det [[F_u, F_p], [(W t)^T]] = sign det [[F_u, F_p], [r^T]] * orientation.

@@ -21,7 +21,8 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sparse
 
-from .linalg import BorderedAssembler
+from .linalg import (BorderedAssembler, CustomFactorization, PlainLU, SingularMatrixError,
+                     jacobian_product)
 from .sparse_ad import sparse_jacobian
 
 __all__ = ["Problem", "Linearization", "RESERVED_NAMES"]
@@ -127,6 +128,16 @@ class Problem:
         Default value of theta (required at run time if the residual takes theta).
     name : str
         Label used in messages.
+    linear_solver : callable, optional
+        Structured factorisation of J_u and of the bordered matrices of the engine, called as
+        ``linear_solver(jacobian_values, border_columns, border_rows, corner)`` with the
+        nonzeros of J_u in the order of :attr:`jacobian_pattern` and dense borders of shapes
+        (n, k), (k, n), (k, k) (all None for J_u alone).  It returns an object with
+        ``solve(rhs)`` (rhs of shape (n + k,)), ``determinant_sign()`` (sign of the determinant
+        of the whole bordered matrix) and optionally ``solve_transposed(rhs)`` (otherwise
+        transposed solves use SuperLU), and raises
+        :class:`continuation.linalg.SingularMatrixError` for a singular matrix.  Default:
+        SuperLU on the assembled sparse matrix.
 
     Raises
     ------
@@ -140,9 +151,13 @@ class Problem:
     """
 
     def __init__(self, residual: ca.Function, monitors: Optional[Mapping[str, MonitorLike]] = None,
-                 events: Optional[Mapping[str, ca.Function]] = None, theta=None, name: str = "problem"):
+                 events: Optional[Mapping[str, ca.Function]] = None, theta=None, name: str = "problem",
+                 linear_solver: Optional[Callable] = None):
         if not isinstance(residual, ca.Function):
             raise ValueError(f"residual must be a casadi.Function, got {type(residual).__name__}")
+        if linear_solver is not None and not callable(linear_solver):
+            raise ValueError(f"linear_solver must be callable or None, got {type(linear_solver).__name__}")
+        self.linear_solver = linear_solver
         self.name = str(name)
         self.n = int(residual.numel_in(0))
         if self.n < 1:
@@ -215,6 +230,7 @@ class Problem:
         self.jacobian_pattern = (np.array(sparsity.row(), dtype=np.int32),
                                  np.array(sparsity.colind(), dtype=np.int64))
         self.nnz = int(sparsity.nnz())
+        self._nonzero_columns = np.repeat(np.arange(self.n), np.diff(self.jacobian_pattern[1]))
         F_p = ca.densify(ca.jacobian(F, p))
         self._linearize = _BufferedFunction(ca.Function("linearize", inputs, [F, J.nz[:], F_p]))
         self._residual = _BufferedFunction(ca.Function("residual", inputs, [F]))
@@ -335,6 +351,57 @@ class Problem:
             self._hessian_vector[key] = _BufferedFunction(
                 ca.Function(f"hessian_vector_{key}", x_inputs + [v_symbol], [hv]))
         return self._hessian_vector[key](np.append(u, p), *self._arguments(theta), v)[0]
+
+    def jacobian_product(self, jacobian_values: np.ndarray, vector: np.ndarray) -> np.ndarray:
+        """J_u v from the nonzeros of J_u."""
+        return jacobian_product(self.jacobian_pattern[0], self._nonzero_columns, jacobian_values,
+                                np.asarray(vector, dtype=float), self.n)
+
+    def factorize(self, jacobian_values: np.ndarray, column_border=None, row_border=None, corner=None,
+                  permc_spec: str = "COLAMD"):
+        """Factorise J_u, or ``[[J_u, C], [R, D]]`` with dense borders (k = 1 or 2).
+
+        Uses :attr:`linear_solver` when the problem has one, SuperLU otherwise.
+
+        Parameters
+        ----------
+        jacobian_values : array (nnz,)
+            Nonzeros of J_u in the order of :attr:`jacobian_pattern`.
+        column_border : array (n, k) or (n,), optional
+        row_border : array (k, n) or (n,), optional
+        corner : array (k, k) or scalar, optional
+        permc_spec : str
+            SuperLU column ordering.
+
+        Returns
+        -------
+        object with ``solve(rhs, transpose=False)`` and ``determinant_sign()``
+
+        Raises
+        ------
+        SingularMatrixError
+        """
+        if column_border is None:
+            k = 0
+        else:
+            column_border = np.asarray(column_border, dtype=float).reshape(self.n, -1)
+            k = column_border.shape[1]
+            row_border = np.asarray(row_border, dtype=float).reshape(k, self.n)
+            corner = np.asarray(corner, dtype=float).reshape(k, k)
+
+        def superlu():
+            if k == 0:
+                return PlainLU(self.jacobian_matrix(jacobian_values), permc_spec)
+            return self.bordered_assembler(k).factorize(jacobian_values, column_border, row_border, corner,
+                                                        permc_spec)
+
+        if self.linear_solver is None:
+            return superlu()
+        try:
+            factorization = self.linear_solver(jacobian_values, column_border, row_border, corner)
+        except np.linalg.LinAlgError as error:
+            raise SingularMatrixError(str(error)) from error
+        return CustomFactorization(factorization, superlu)
 
     def bordered_assembler(self, k: int) -> BorderedAssembler:
         """Cached assembler of ``[[J_u, C], [R, D]]`` with k border rows/columns."""

@@ -147,7 +147,19 @@ class DroploonProblems:
             # the apex stress is ~ DeltaP_hat R near the critical stretch: stop only well below
             "apex_stress_low": scalar("apex_stress_low", outputs[3] - 0.1 * self.pressure_stop),
         }
-        return Problem(residual, monitors=monitors, events=events, name=f"droploon N={intervals}")
+        # static condensation of the collocation Jacobian for every (bordered) factorisation of
+        # the engine: u is the BVP unknown vector, so J_u is the BVP Jacobian (same pattern)
+        from .linsolve import CondensedSolver, condensed_solver
+
+        solver = condensed_solver(bvp)
+        problem = Problem(residual, monitors=monitors, events=events, name=f"droploon N={intervals}",
+                          linear_solver=solver)
+        if solver is not None and not solver.matches(problem.jacobian_pattern):
+            try:
+                problem.linear_solver = CondensedSolver(bvp.layout, problem.jacobian_pattern)
+            except ValueError:
+                problem.linear_solver = None  # SuperLU
+        return problem
 
 
 # ---------------------------------------------------------------------------- hooks

@@ -32,7 +32,7 @@ from .scheme import scheme as get_scheme
 __all__ = ["CompiledBVP", "compiled_bvp", "CONTROLS", "OUTPUT_NAMES"]
 
 CONTROLS = {"area_stretch": (1.0, 0.0, 0.0), "volume_stretch": (0.0, 1.0, 0.0), "pressure": (0.0, 0.0, 1.0)}
-OUTPUT_NAMES = ("area_stretch", "volume_stretch", "pressure", "apex_stress", "first_integral_error")
+OUTPUT_NAMES = ("area_stretch", "volume_stretch", "pressure", "apex_stress", "first_integral_error", "min_tension")
 
 
 def _reference(rho):
@@ -153,7 +153,7 @@ class CompiledBVP:
         return ca.Function(
             "interval",
             [block, x_next, t0, h, g, params, rho],
-            [residual, area, volume, first_integral],
+            [residual, area, volume, first_integral, m.min_tension(xc, y, g, s0, params)],
         )
 
     def _build(self):
@@ -179,7 +179,7 @@ class CompiledBVP:
         h = (nodes[1:] - nodes[:n]).T
 
         mapped = self._interval_function().map(n)
-        res, area_i, vol_i, fi_i = mapped(blocks, x_next, t0, h, g, params, rho)
+        res, area_i, vol_i, fi_i, tension_i = mapped(blocks, x_next, t0, h, g, params, rho)
 
         _, area0, volume0 = _reference(rho)
         area_stretch = 1.0 + ca.sum2(area_i) / area0
@@ -199,7 +199,7 @@ class CompiledBVP:
             control,
             m.global_residuals(area_stretch, g, params),
         )
-        outputs = ca.vertcat(area_stretch, volume_stretch, pressure, m.apex_stress(z_all[:, 0], g), ca.mmax(fi_i))
+        outputs = ca.vertcat(area_stretch, volume_stretch, pressure, m.apex_stress(z_all[:, 0], g), ca.mmax(fi_i), ca.mmin(tension_i))
         jac = sparse_jacobian(residual, w)
         self.residual = ca.Function("residual", [w, theta], [residual])
         self.residual_jacobian = ca.Function("residual_jacobian", [w, theta], [residual, jac])

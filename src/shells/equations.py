@@ -121,6 +121,11 @@ class LocalShapeModel:
     def stretch(self, x, y, g):
         return y[0, :]
 
+    def min_tension(self, x, y, g, s0, params):
+        """Smallest of sigma_s and sigma_phi over the given points (negative: compression)."""
+        _, _, _, sigma_phi, _ = self.tensions(x, y, s0, params)
+        return ca.fmin(ca.mmin(x[3, :]), ca.mmin(sigma_phi))
+
     def sigma_s(self, x, y, g):
         return x[3, :]
 
@@ -164,6 +169,9 @@ class GibbsShapeModel:
 
     def stretch(self, x, y, g):
         return g[2] * ca.SX.ones(1, x.shape[1])
+
+    def min_tension(self, x, y, g, s0, params):
+        return g[1]
 
     def sigma_s(self, x, y, g):
         return g[1] * ca.SX.ones(1, x.shape[1])

@@ -20,8 +20,12 @@ singular, e.g. at a fold, while the bordered matrix is not).
 
 Everything in the factorise/solve path is vectorised over the intervals: one gather of the
 Jacobian nonzeros into the dense block arrays (index maps precomputed per sparsity pattern
-and number of borders), one batched inverse of the N stage blocks, a few batched matrix
-products and one LU of the reduced matrix.
+and number of borders), one LAPACK call factorising all N stage blocks (``gbtrf`` on the
+block-diagonal matrix in band storage: partial pivoting stays inside each block, and unlike
+NumPy's batched inverse it keeps the factors and their determinant sign), one ``gbtrs`` for
+A^-1 B, a few batched matrix products and one LU of the reduced matrix.  A solve is one
+``gbtrs``, a few batched products and one solve with the reduced LU; transposed solves
+(fold location) use the same factors.
 
 Determinant sign: with the row / column reordering P_r M P_c = [[A, B], [C, D]],
 ``det M = sgn(P_r) sgn(P_c) prod_i det A_i det S``.
@@ -47,10 +51,13 @@ __all__ = ["CondensedSolver", "CondensedFactorization", "SuperLUFactorization", 
            "DENSE_LIMIT", "SingularMatrixError"]
 
 #: reduced systems up to this size are factorised densely with LAPACK, larger ones with SuperLU
-DENSE_LIMIT = 100
-#: a stage block whose 1-norm condition estimate exceeds this makes the factorisation fall
-#: back to SuperLU on the full matrix (the condensation would amplify rounding errors)
-BLOCK_CONDITION_LIMIT = 1e10
+DENSE_LIMIT = 200
+#: a pivot of the stage blocks below max|J| / BLOCK_CONDITION_LIMIT (a block singular to
+#: working precision) makes the factorisation fall back to SuperLU on the full matrix.  The
+#: blocks are well conditioned except at the apex, where the 1/r terms of the shape equations
+#: make the first block badly row-scaled (condition numbers up to ~1e10 for N = 160, which
+#: partial pivoting handles as well as SuperLU does on the full matrix)
+BLOCK_CONDITION_LIMIT = 1e14
 #: number of apex conditions (rows before the first interval), see shells.collocation
 APEX_ROWS = 3
 
@@ -166,15 +173,22 @@ class _Plan:
         self.n_d = n_d = st.n_d0 + k  # dense coupled rows incl. border rows
         self.n_c = n_c = n_x + n_d  # Call rows: continuity rows, dense rows
         self.dense = n_r <= dense_limit
-        self.offsets = (0, N * m * m, N * m * m + N * m * r, N * m * m + N * m * r + N * n_c * m)
+        # the stage blocks form a block-diagonal matrix, factorised as one band matrix
+        # (LAPACK gbtrf; partial pivoting cannot mix blocks), in band storage of
+        # ldab = 2 kl + ku + 1 rows; Bloc is stored as the (N m, r) right-hand side, column-major
+        self.kl = self.ku = kl = max(m - 1, 0)
+        self.ldab = ldab = 3 * kl + 1
+        n_local = N * m
+        self.offsets = (0, ldab * n_local, ldab * n_local + n_local * r,
+                        ldab * n_local + n_local * r + N * n_c * m)
         oA, oB, oC, oS = self.offsets
         self.size = oS + (n_r * n_r if self.dense else 0)
         kind, i_, a_, b_ = st.kind, st.i, st.a, st.b
         dst = np.empty(kind.size, dtype=np.int64)
         sel = kind == 0
-        dst[sel] = oA + (i_[sel] * m + a_[sel]) * m + b_[sel]
+        dst[sel] = oA + (i_[sel] * m + b_[sel]) * ldab + 2 * kl + a_[sel] - b_[sel]
         sel = kind == 1
-        dst[sel] = oB + (i_[sel] * m + a_[sel]) * r + b_[sel]
+        dst[sel] = oB + b_[sel] * n_local + i_[sel] * m + a_[sel]
         sel = kind == 2
         dst[sel] = oC + (i_[sel] * n_c + a_[sel]) * m + b_[sel]
         sel = kind == 3
@@ -300,10 +314,13 @@ class _ReducedSuperLU:
             return self.row_scales[:, None] * self.lu.solve(np.ascontiguousarray(rhs), trans="T")
         return self.lu.solve(np.ascontiguousarray(self.row_scales[:, None] * rhs))
 
-    def _backward_error(self, rhs, x, transpose: bool) -> float:
+    def _backward_error(self, rhs, x, transpose: bool):
         matrix = self.matrix.T if transpose else self.matrix
-        if transpose not in self._norms:
-            self._norms[transpose] = float(abs(matrix).sum(axis=1).max())
+        if transpose not in self._norms:  # infinity norm of S (or S^T) from the CSC data
+            magnitude = np.abs(self.matrix.data)
+            sums = (np.add.reduceat(magnitude, self.plan.indptr[:-1]) if transpose
+                    else np.bincount(self.plan.indices, weights=magnitude, minlength=self.plan.n_r))
+            self._norms[transpose] = float(np.max(sums))
         residual = rhs - matrix @ x
         denominator = self._norms[transpose] * float(np.max(np.abs(x))) + float(np.max(np.abs(rhs)))
         return float(np.max(np.abs(residual))) / denominator if denominator > 0 else 0.0, residual
@@ -328,6 +345,26 @@ class _ReducedSuperLU:
         return lu_determinant_sign(self.lu)  # positive row scales do not change the sign
 
 
+class _Blocks:
+    """LU factors of the block-diagonal stage matrix A = diag(A_i) (LAPACK gbtrf, band storage)."""
+
+    __slots__ = ("lu", "piv", "kl", "n_local")
+
+    def __init__(self, lu, piv, kl: int, n_local: int):
+        self.lu, self.piv, self.kl, self.n_local = lu, piv, kl, n_local
+
+    def solve(self, rhs, transpose: bool = False):
+        """A^-1 rhs (or A^-T rhs) for rhs of shape (N m, p)."""
+        return lapack.dgbtrs(self.lu, self.kl, self.kl, rhs, self.piv, trans=1 if transpose else 0)[0]
+
+    def determinant_sign(self) -> int:
+        diagonal = self.lu[2 * self.kl]
+        if np.any(diagonal == 0.0):
+            return 0
+        swaps = np.count_nonzero(self.piv != np.arange(self.n_local)) + np.count_nonzero(diagonal < 0.0)
+        return -1 if swaps % 2 else 1
+
+
 class CondensedFactorization:
     """LU of a (bordered) collocation matrix M by static condensation (see the module docstring).
 
@@ -335,9 +372,9 @@ class CondensedFactorization:
     (n + k, p), and ``determinant_sign()``.
     """
 
-    def __init__(self, solver: "CondensedSolver", plan: _Plan, inverse, X, Call, A, reduced):
+    def __init__(self, solver: "CondensedSolver", plan: _Plan, blocks: _Blocks, X, Call, reduced):
         self.solver, self.plan = solver, plan
-        self._inverse, self._X, self._Call, self._A = inverse, X, Call, A
+        self._blocks, self._X, self._Call = blocks, X, Call
         self._reduced = reduced
         self._sign = None
         self.shape = (solver.n + plan.k,) * 2
@@ -361,7 +398,7 @@ class CondensedFactorization:
         N, n_x, n_local = st.N, st.n_x, plan.n_local
         b, vector = self._matrix_rhs(rhs, plan.row_perm)  # [local rows | reduced rows], a copy
         p = b.shape[1]
-        y1 = self._inverse @ b[:n_local].reshape(N, st.m, p)  # A^-1 b1
+        y1 = self._blocks.solve(b[:n_local]).reshape(N, st.m, p)  # A^-1 b1
         t = self._Call @ y1  # C A^-1 b1, by interval
         b2 = b[n_local:]
         b2[plan.cont_slice] -= t[:, :n_x].reshape(N * n_x, p)
@@ -394,8 +431,8 @@ class CondensedFactorization:
         y2 = self._reduced.solve(c2, True)
         Call_T = np.swapaxes(self._Call, 1, 2)
         w = Call_T[:, :, :n_x] @ y2[plan.cont_slice].reshape(N, n_x, p) + Call_T[:, :, n_x:] @ y2[plan.dense_red]
-        y1 = np.swapaxes(self._inverse, 1, 2) @ (c1 - w)
-        y = np.concatenate([y1.reshape(n_local, p), y2])[plan.row_inverse]
+        y1 = self._blocks.solve((c1 - w).reshape(n_local, p), transpose=True)
+        y = np.concatenate([y1, y2])[plan.row_inverse]
         if not np.all(np.isfinite(y)):
             raise SingularMatrixError("linear solve produced non-finite values")
         return y[:, 0] if vector else y
@@ -403,12 +440,8 @@ class CondensedFactorization:
     def determinant_sign(self) -> int:
         """sign det M: (sign of the reordering) prod_i sign det A_i * sign det S (0 for a zero pivot)."""
         if self._sign is None:
-            signs, _ = np.linalg.slogdet(self._A)
-            if np.any(signs == 0):
-                self._sign = 0
-            else:
-                blocks = -1 if np.count_nonzero(signs < 0) % 2 else 1
-                self._sign = int(self.solver.structure.parity * blocks * self._reduced.determinant_sign())
+            self._sign = int(self.solver.structure.parity * self._blocks.determinant_sign()
+                             * self._reduced.determinant_sign())
         return self._sign
 
 
@@ -522,32 +555,33 @@ class CondensedSolver:
             if not (np.isfinite(border_columns).all() and np.isfinite(border_rows).all()
                     and np.isfinite(corner).all()):
                 raise SingularMatrixError("matrix has non-finite entries")
-        if not np.isfinite(values).all():
+        largest = float(np.max(np.abs(values))) if values.size else 0.0
+        if not np.isfinite(largest):
             raise SingularMatrixError("matrix has non-finite entries")
         plan = self.plan(k)
         N, n_x, m = st.N, st.n_x, st.m
-        r, n_c, n_r, n_r0 = plan.r, plan.n_c, plan.n_r, st.n_r0
+        r, n_c, n_r, n_r0, n_local = plan.r, plan.n_c, plan.n_r, st.n_r0, plan.n_local
         oA, oB, oC, oS = plan.offsets
         buffer = np.zeros(plan.size)
         if plan.dense:
             buffer[plan.dst] = values
         else:
             buffer[plan.dst_blocks] = values[plan.src_blocks]
-        A = buffer[oA:oB].reshape(N, m, m)
-        Bloc = buffer[oB:oC].reshape(N, m, r)
+        band = buffer[oA:oB].reshape((plan.ldab, n_local), order="F")
+        Bloc = buffer[oB:oC].reshape((n_local, r), order="F")
         Call = buffer[oC:oS].reshape(N, n_c, m)
         if k:
-            Bloc[:, :, r - k:] = border_columns[st.local_rows]
+            Bloc.reshape(N, m, r)[:, :, r - k:] = border_columns[st.local_rows]
             Call[:, n_c - k:, :] = np.swapaxes(border_rows[:, st.q_cols], 0, 1)
-        try:
-            inverse = np.linalg.inv(A)
-        except np.linalg.LinAlgError:
+        lu, piv, info = lapack.dgbtrf(band, plan.kl, plan.ku, overwrite_ab=1)
+        if info < 0:  # pragma: no cover - argument error
+            raise ValueError(f"illegal argument {-info} to dgbtrf")
+        # partial pivoting: a pivot below 1/BLOCK_CONDITION_LIMIT of the largest Jacobian entry
+        # flags a (nearly) singular stage block, for which the condensation would be inaccurate
+        if info > 0 or not float(np.min(np.abs(lu[2 * plan.kl]))) * BLOCK_CONDITION_LIMIT > largest:
             return self._fallback(values, border_columns, border_rows, corner, k)
-        # max|A| max|A^-1| bounds the condition numbers of all blocks (up to a factor m)
-        condition = float(np.max(np.abs(A))) * float(np.max(np.abs(inverse)))
-        if not condition <= BLOCK_CONDITION_LIMIT:  # also catches nan
-            return self._fallback(values, border_columns, border_rows, corner, k)
-        X = inverse @ Bloc  # A^-1 B by interval: (N, m, r)
+        blocks = _Blocks(lu, piv, plan.kl, n_local)
+        X = blocks.solve(Bloc).reshape(N, m, r)  # A^-1 B by interval
         correction = Call @ X  # C A^-1 B by interval: (N, n_c, r)
         if plan.dense:
             S = buffer[oS:].reshape((n_r, n_r), order="F")
@@ -568,7 +602,7 @@ class CondensedSolver:
                       -np.broadcast_to(correction[:, n_x:, n_x:].sum(axis=0), plan.mask3.shape)[plan.mask3]]
             data = np.bincount(plan.slots, weights=np.concatenate(parts), minlength=plan.nnz)
             reduced = _ReducedSuperLU(plan, data, self.permc_spec)
-        return CondensedFactorization(self, plan, inverse, X, Call, A, reduced)
+        return CondensedFactorization(self, plan, blocks, X, Call, reduced)
 
     # ------------------------------------------------------------------ fallback
     def _fallback(self, values, border_columns, border_rows, corner, k):

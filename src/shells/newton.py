@@ -1,8 +1,8 @@
 """Damped Newton iteration on the sparse collocation system.
 
 The residual and its sparse Jacobian come from one CasADi call; the Jacobian is factorised
-by SuperLU (``scipy.sparse.linalg.splu``) with its sparsity pattern fixed once per compiled
-BVP.  Damping follows the affine-invariant natural monotonicity test of Deuflhard (the
+by static condensation (:class:`shells.linsolve.CondensedSolver`, when given) or by SuperLU
+(``scipy.sparse.linalg.splu``) with its sparsity pattern fixed once per compiled BVP.  Damping follows the affine-invariant natural monotonicity test of Deuflhard (the
 simplified Newton correction with the old factorisation must shrink), as in scipy's
 ``solve_bvp``.
 """
@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sps
 import scipy.sparse.linalg as spla
+
+from continuation.linalg import SingularMatrixError
 
 __all__ = ["NewtonResult", "SparseEvaluator", "newton"]
 
@@ -57,14 +59,34 @@ class NewtonResult:
     lu: object = None
 
 
-def _factor(j):
+class _Solve:
+    """Solve with a factorisation; a non-finite or failed solve gives NaNs (as SuperLU's would)."""
+
+    def __init__(self, factorization):
+        self.factorization = factorization
+
+    def solve(self, rhs):
+        try:
+            return self.factorization.solve(rhs)
+        except (SingularMatrixError, np.linalg.LinAlgError):
+            return np.full(np.shape(rhs), np.nan)
+
+
+def _factor(j, linear_solver=None):
+    """LU of the Jacobian (condensed when a solver is given), or the exception if singular."""
+    if linear_solver is not None:
+        try:
+            return _Solve(linear_solver(j.data))  # nonzeros in the CSC order of the pattern
+        except (SingularMatrixError, np.linalg.LinAlgError) as exc:
+            return exc
     try:
         return spla.splu(j, permc_spec="NATURAL")  # the unknowns are already in banded order
     except RuntimeError as exc:  # "Factor is exactly singular"
         return exc
 
 
-def newton(evaluate, w0, theta, *, tol=1e-11, max_iter=30, min_damping=1.0 / 64, scale=None) -> NewtonResult:
+def newton(evaluate, w0, theta, *, tol=1e-11, max_iter=30, min_damping=1.0 / 64, scale=None,
+           linear_solver=None) -> NewtonResult:
     """Solve F(w, theta) = 0 by damped Newton.
 
     Parameters
@@ -78,6 +100,10 @@ def newton(evaluate, w0, theta, *, tol=1e-11, max_iter=30, min_damping=1.0 / 64,
         both below ``tol``.
     scale : ndarray (n,), optional
         Typical magnitudes of the unknowns for the step norm (default: 1 + |w0|).
+    linear_solver : callable, optional
+        ``linear_solver(jacobian_values) -> factorisation`` with ``solve(rhs)``, e.g. a
+        :class:`shells.linsolve.CondensedSolver` of the compiled BVP (the values are the
+        nonzeros of J in the order of its fixed CSC pattern); default SuperLU.
 
     Returns
     -------
@@ -94,7 +120,7 @@ def newton(evaluate, w0, theta, *, tol=1e-11, max_iter=30, min_damping=1.0 / 64,
     previous_step = np.inf
     lu = None
     for it in range(1, max_iter + 1):
-        lu = _factor(j)
+        lu = _factor(j, linear_solver)
         if isinstance(lu, Exception):
             return NewtonResult(w, False, it, float(np.max(np.abs(f))), step_norm, f"singular Jacobian ({lu})")
         dx = lu.solve(-f)

@@ -16,6 +16,7 @@ import numpy as np
 from .collocation import compiled_bvp
 from .analytic import sector_radius
 from .guess import sector_guess
+from .linsolve import condensed_solver
 from .mesh import Discretisation
 from .newton import SparseEvaluator, newton
 from .scene import Scene
@@ -50,6 +51,8 @@ class Discretised:
         d = self.discretisation
         self.bvp = compiled_bvp(self.scene.model, d.intervals, d.degree, d.scheme)
         self.evaluate = SparseEvaluator(self.bvp.residual_jacobian, self.bvp.jacobian_pattern, self.bvp.size, self.bvp.theta_size)
+        #: static condensation of the Jacobian (built once per compiled BVP; None: SuperLU)
+        self.linear_solver = condensed_solver(self.bvp)
 
     def theta(self, control: str, target: float) -> np.ndarray:
         return self.bvp.theta(self.nodes, self.scene.model.parameter_vector(), self.scene.capillary_ratio, control, target)
@@ -59,7 +62,9 @@ class Discretised:
 
     def outputs(self, w: np.ndarray, theta: np.ndarray) -> dict:
         values = np.asarray(self.bvp.outputs(w, theta), dtype=float).ravel()
-        return dict(zip(("area_stretch", "volume_stretch", "pressure", "apex_stress", "first_integral_error"), values))
+        from .collocation import OUTPUT_NAMES
+
+        return dict(zip(OUTPUT_NAMES, values))
 
     def refined(self) -> "Discretised":
         """The same scene with every mesh interval split in two."""
@@ -126,6 +131,11 @@ class Solution:
     @property
     def apex_stress(self) -> float:
         return self._outputs["apex_stress"]
+
+    @property
+    def min_tension(self) -> float:
+        """Smallest meridional or circumferential tension at the collocation points (< 0: compression)."""
+        return self._outputs["min_tension"]
 
     @property
     def first_integral_error(self) -> float:
@@ -204,14 +214,24 @@ def _check_area_stretch(scene: Scene, area_stretch: float):
 
 
 def _newton(discretised: Discretised, w0, theta, tol, max_iter):
-    return newton(discretised.evaluate, w0, theta, tol=tol, max_iter=max_iter)
+    return newton(discretised.evaluate, w0, theta, tol=tol, max_iter=max_iter, linear_solver=discretised.linear_solver)
 
 
 def solve_discretised(discretised: Discretised, control: str, target: float, w0, *, tol=1e-11, max_iter=40) -> Solution:
     """Newton from ``w0`` for one control value; returns a Solution (possibly not converged)."""
     theta = discretised.theta(control, target)
     result = _newton(discretised, w0, theta, tol, max_iter)
-    return Solution(discretised, result.w, theta, control, target, result.converged, result.iterations, result.message)
+    sol = Solution(discretised, result.w, theta, control, target, result.converged, result.iterations, result.message)
+    tension = sol._outputs["min_tension"]
+    if sol.converged and tension < 0:
+        # a membrane cannot carry compression (it buckles); with positive pressure and apex
+        # stress this signals an under-resolved corner near the critical stretch (a spurious
+        # discrete solution) or a state beyond the critical stretch: never report it as converged
+        sol.converged = False
+        sol.message = (f"the discrete solution has compressive tension inside the meridian (min tension "
+                       f"{tension:.3g} < 0): under-resolved near the critical stretch, or beyond it; refine the mesh "
+                       f"or approach the point by continuation (shells.trace)")
+    return sol
 
 
 def _area_guess_for_volume(scene: Scene, volume_stretch: float) -> float:
