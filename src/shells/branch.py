@@ -95,6 +95,9 @@ class BranchSettings:
 
 
 # ---------------------------------------------------------------------------- problems
+_PROBLEMS: dict = {}
+
+
 class DroploonProblems:
     """The continuation problems of one scene, one per number of intervals (cached).
 
@@ -121,9 +124,10 @@ class DroploonProblems:
         return theta[: n_intervals + 1]
 
     def problem(self, intervals: int) -> Problem:
-        if intervals not in self._problems:
-            self._problems[intervals] = self._build(intervals)
-        return self._problems[intervals]
+        key = (type(self.scene.model), intervals, self.base.degree, self.base.scheme, self.pressure_stop)
+        if key not in _PROBLEMS:  # shared by all traces of a law type (parameters are in theta)
+            _PROBLEMS[key] = self._build(intervals)
+        return _PROBLEMS[key]
 
     def _build(self, intervals: int) -> Problem:
         d = self.base
@@ -183,8 +187,12 @@ class _MeshController:
     def point_callback(self, u, p, theta):
         disc = self.problems.discretised(self.problems.nodes(theta))
         errors = estimate_errors_at(disc, u, p)
-        apex = disc.outputs(u, disc.theta("area_stretch", p))["apex_stress"]
-        self.last_error = self._worst(errors, apex)
+        outputs = disc.outputs(u, disc.theta("area_stretch", p))
+        self.last_error = self._worst(errors, outputs["apex_stress"])
+        if outputs["min_tension"] < -self.settings.tol:
+            # compression inside the meridian with positive pressure: an under-resolved corner
+            # near the critical stretch (a spurious discrete state): force a refinement
+            self.last_error = np.inf
         if self.progress is not None:
             self.progress(p)
         return {
@@ -193,6 +201,7 @@ class _MeshController:
             "area_stretch_error": errors["area_stretch"],
             "apex_stress_error": errors["apex_stress"],
             "volume_error": errors["volume_stretch"],
+            "min_tension": outputs["min_tension"],
             "intervals": float(len(disc.nodes) - 1),
         }
 

@@ -18,13 +18,24 @@ from .analytic import sector_radius
 from .guess import sector_guess
 from .linsolve import condensed_solver
 from .mesh import Discretisation
-from .newton import SparseEvaluator, newton
+from .newton import SparseEvaluator, _factor, newton
 from .scene import Scene
 
 __all__ = ["solve", "solve_all", "Solution", "ConvergenceError", "DEFAULT_DISCRETISATION", "Discretised"]
 
 #: default discretisation: chosen from the work-precision study (docs/performance.md)
 DEFAULT_DISCRETISATION = Discretisation(intervals=16, degree=4, scheme="legendre", mesh="graded")
+
+
+def _sensitivity(discretised, w, theta, factorization) -> dict:
+    """d(outputs)/d(control value) with a factorisation of the Jacobian at (or near) w."""
+    if isinstance(factorization, Exception):
+        raise factorization
+    rhs = np.zeros(len(w))
+    rhs[_control_row(discretised)] = 1.0  # -dF/dtarget
+    dw = factorization.solve(rhs)
+    gradient = np.asarray(discretised.bvp.outputs_jacobian(w, theta).full())
+    return dict(zip(("area_stretch", "volume_stretch", "pressure", "apex_stress"), gradient @ dw))
 
 
 def _control_row(discretised) -> int:
@@ -50,7 +61,10 @@ class Discretised:
             self.nodes = self.discretisation.nodes(ref.rho, ref.length)
         d = self.discretisation
         self.bvp = compiled_bvp(self.scene.model, d.intervals, d.degree, d.scheme)
-        self.evaluate = SparseEvaluator(self.bvp.residual_jacobian, self.bvp.jacobian_pattern, self.bvp.size, self.bvp.theta_size)
+        # one evaluator per compiled BVP (it returns copies, so sharing it is safe in one thread)
+        if getattr(self.bvp, "_evaluator", None) is None:
+            self.bvp._evaluator = SparseEvaluator(self.bvp.residual_jacobian, self.bvp.jacobian_pattern, self.bvp.size, self.bvp.theta_size)
+        self.evaluate = self.bvp._evaluator
         #: static condensation of the Jacobian (built once per compiled BVP; None: SuperLU)
         self.linear_solver = condensed_solver(self.bvp)
 
@@ -172,15 +186,9 @@ class Solution:
         J dw = -dF/dtarget with the Jacobian at the solution; dF/dtarget is -1 in the control row.
         Returns a dict with keys area_stretch, volume_stretch, pressure, apex_stress.
         """
-        import scipy.sparse.linalg as spla
-
         disc = self.discretised
         _, jac = disc.evaluate(self.w, self.theta)
-        rhs = np.zeros(len(self.w))
-        rhs[_control_row(disc)] = 1.0  # -dF/dtarget
-        dw = spla.splu(jac.tocsc()).solve(rhs)
-        gradient = np.asarray(disc.bvp.outputs_jacobian(self.w, self.theta).full())
-        return dict(zip(("area_stretch", "volume_stretch", "pressure", "apex_stress"), gradient @ dw))
+        return _sensitivity(disc, self.w, self.theta, _factor(jac, disc.linear_solver))
 
     def summary(self) -> str:
         return (
@@ -419,22 +427,43 @@ def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: fl
     pressure error / sqrt(1 + slope^2) -- the meaningful measure where the branch is nearly
     vertical in (lambda_A, DeltaP_hat) (near the critical stretch, near the flat disc).
 
-    The 2N solve starts from the interpolated ``w``; for a scheme of order p the estimate
-    exceeds the true error of the N solution by 1/(1 - 2^-p) in the asymptotic regime.  If the
-    area-controlled refined problem cannot be solved (ill-conditioned where the branch is
-    vertical), the refined problem is solved at the same pressure and the difference in
-    lambda_A is converted with the slope.  All values are nan if both fail.
+    The 2N problem starts from the interpolated ``w``, whose distance to the 2N solution is of
+    the size of the error being estimated; one Newton step leaves a remainder quadratic in that
+    distance, so a single step is used when it reduces the residual by 1e3 (else a full damped
+    solve).  For a scheme of order p the estimate exceeds the true error of the N solution by
+    1/(1 - 2^-p) in the asymptotic regime.  If the area-controlled refined problem cannot be
+    solved (ill-conditioned where the branch is vertical), the refined problem is solved at the
+    same pressure and the difference in lambda_A is converted with the slope.  All values are
+    nan if both fail.
     """
     theta = discretised.theta("area_stretch", area_stretch)
     coarse = discretised.outputs(w, theta)
-    slopes = Solution(discretised, w, theta, "area_stretch", area_stretch, True, 0, "given").sensitivity()
-    slope = float(slopes["pressure"])
     fine = discretised.refined()
     w0 = discretised.prolongate(w, fine)
+    theta_fine = fine.theta("area_stretch", area_stretch)
     names = ("pressure", "volume_stretch", "apex_stress")
-    fine_sol = solve_discretised(fine, "area_stretch", area_stretch, w0, tol=1e-12, max_iter=20)
-    if fine_sol.converged:
-        errors = {name: abs(coarse[name] - fine_sol._outputs[name]) for name in names}
+    f0, jac = fine.evaluate(w0, theta_fine)
+    lu = _factor(jac, fine.linear_solver)
+    fine_outputs, slopes = None, None
+    if not isinstance(lu, Exception):
+        w1 = w0 + lu.solve(-f0)
+        f1, _ = fine.evaluate(w1, theta_fine)
+        if np.all(np.isfinite(f1)) and np.max(np.abs(f1)) <= max(1e-3 * np.max(np.abs(f0)), 1e-10):
+            fine_outputs = fine.outputs(w1, theta_fine)
+            slopes = _sensitivity(fine, w0, theta_fine, lu)
+    if fine_outputs is None:
+        fine_sol = solve_discretised(fine, "area_stretch", area_stretch, w0, tol=1e-12, max_iter=20)
+        if fine_sol.converged:
+            fine_outputs = fine_sol._outputs
+    if slopes is None:
+        try:
+            _, jac_coarse = discretised.evaluate(w, theta)
+            slopes = _sensitivity(discretised, w, theta, _factor(jac_coarse, discretised.linear_solver))
+        except Exception:  # singular: no slope, no estimate
+            return {name: float("nan") for name in names + ("slope", "area_stretch", "curve")}
+    slope = float(slopes["pressure"])
+    if fine_outputs is not None:
+        errors = {name: abs(coarse[name] - fine_outputs[name]) for name in names}
     else:
         fine_sol = solve_discretised(fine, "pressure", coarse["pressure"], w0, tol=1e-12, max_iter=20)
         if not fine_sol.converged:
