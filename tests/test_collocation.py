@@ -31,7 +31,8 @@ def test_gibbs_is_an_exact_spherical_sector(rho, area_stretch):
         prof = solution.profile
         return float(np.max(np.abs(np.hypot(prof.r, prof.z - radius) - radius)))
 
-    finer = shells.solve(scene, area_stretch=area_stretch, discretisation=shells.Discretisation(32))
+    default = shells.DEFAULT_DISCRETISATION
+    finer = shells.solve(scene, area_stretch=area_stretch, discretisation=shells.Discretisation(2 * default.intervals, default.degree))
     assert sphere_deviation(sol) < 1e-6
     assert sphere_deviation(finer) < sphere_deviation(sol) / 10
 

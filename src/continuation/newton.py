@@ -135,7 +135,7 @@ def natural_newton(problem: Problem, u0: np.ndarray, p: float, theta: np.ndarray
 
 def bordered_newton(problem: Problem, u0: np.ndarray, p0: float, theta: np.ndarray, constraint, *,
                     tol: float, step_tol: float, max_iter: int,
-                    permc_spec: str = "COLAMD") -> NewtonResult:
+                    permc_spec: str = "COLAMD", chord: bool = False) -> NewtonResult:
     """Solve {F(u, p) = 0, g(u, p) = 0} for x = (u, p) by Newton on the bordered system.
 
     Parameters
@@ -154,6 +154,10 @@ def bordered_newton(problem: Problem, u0: np.ndarray, p0: float, theta: np.ndarr
         Maximal number of iterations (linear solves).
     permc_spec : str
         splu column ordering.
+    chord : bool
+        Reuse the last factorisation (chord / simplified Newton, as AUTO's corrector does)
+        while the updates contract by at least a factor 4; refactorise otherwise.  Cuts the
+        factorisations per continuation step to about one after a good predictor.
 
     Returns
     -------
@@ -164,6 +168,7 @@ def bordered_newton(problem: Problem, u0: np.ndarray, p0: float, theta: np.ndarr
     p = float(p0)
     linearization = problem.linearize(u, p, theta)
     step_norm = np.inf
+    refactorise = True
     value = np.nan
     lu, lu_row = None, None
     for iteration in range(max_iter + 1):
@@ -186,17 +191,26 @@ def bordered_newton(problem: Problem, u0: np.ndarray, p0: float, theta: np.ndarr
                                 factorization=lu, factorization_row=lu_row)
         if iteration == max_iter:
             break
+        reuse = chord and lu is not None and not refactorise
         try:
-            lu = problem.factorize(linearization.jacobian_values, linearization.parameter_derivative,
-                                   gradient[:n], gradient[n], permc_spec)
-            lu_row = gradient
+            if not reuse:
+                lu = problem.factorize(linearization.jacobian_values, linearization.parameter_derivative,
+                                       gradient[:n], gradient[n], permc_spec)
+                lu_row = gradient
             dx = lu.solve(-np.append(linearization.residual, value))
         except SingularMatrixError as error:
             return NewtonResult(False, u, p, iteration, residual_norm, step_norm, linearization, True,
                                 f"singular bordered Jacobian at iteration {iteration + 1}: {error}", value)
+        if not np.all(np.isfinite(dx)):
+            return NewtonResult(False, u, p, iteration, residual_norm, step_norm, linearization, False,
+                                f"non-finite Newton update at iteration {iteration + 1}", value)
+        previous_step = step_norm
         u = u + dx[:n]
         p = p + float(dx[n])
         step_norm = _max_norm(dx)
+        # keep the factorisation while the updates contract by 4 (the first update has no
+        # history: reuse once); refactorise as soon as the chord iteration slows down
+        refactorise = bool(np.isfinite(previous_step) and step_norm > 0.25 * previous_step)
         linearization = problem.linearize(u, p, theta)
     return NewtonResult(False, u, p, max_iter, linearization.residual_norm, step_norm, linearization,
                         message=(f"no convergence in {max_iter} iterations (last |F|_max="

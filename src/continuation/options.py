@@ -147,6 +147,9 @@ class ContinuationOptions:
         (``StopReason.CALLBACK``).
     permc_spec : str
         Column ordering of ``scipy.sparse.linalg.splu`` (fixed for a run).
+    chord : bool
+        Corrector reuses its factorisation while the Newton updates contract (chord method,
+        as in AUTO-07p); special points are always located with full Newton.
     verbose : bool
         Print one line per accepted step.
 
@@ -190,6 +193,7 @@ class ContinuationOptions:
     needs_adaptation: Optional[Callable] = None
     point_callback: Optional[Callable] = None
     permc_spec: str = "COLAMD"
+    chord: bool = True
     verbose: bool = False
 
     def __post_init__(self) -> None:
@@ -249,7 +253,7 @@ class ContinuationOptions:
                       self.initial_tangent)
             object.__setattr__(self, "initial_tangent", tangent.copy())
 
-        for name in ("detect_folds", "detect_branch_points", "stop_at_targets", "verbose"):
+        for name in ("detect_folds", "detect_branch_points", "stop_at_targets", "verbose", "chord"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 _fail(name, "must be a bool", getattr(self, name))
             object.__setattr__(self, name, bool(getattr(self, name)))

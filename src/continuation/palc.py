@@ -112,7 +112,7 @@ class _Tracer:
         options = self.options
         result = bordered_newton(self.problem, u_predicted, p_predicted, self.theta, constraint,
                                  tol=options.newton_tol, step_tol=options.newton_step_tol,
-                                 max_iter=max_iter, permc_spec=options.permc_spec)
+                                 max_iter=max_iter, permc_spec=options.permc_spec, chord=options.chord)
         return result, x_predicted
 
     def trial_state(self, previous: PointState, s: float) -> Optional[PointState]:

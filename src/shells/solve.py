@@ -23,7 +23,10 @@ from .scene import Scene
 
 __all__ = ["solve", "solve_all", "Solution", "ConvergenceError", "DEFAULT_DISCRETISATION", "Discretised"]
 
-#: default discretisation: chosen from the work-precision study (docs/performance.md)
+#: default discretisation, chosen from the work-precision study (docs/performance.md): the
+#: fastest (degree, intervals, mesh) reaching 1e-8 in DeltaP_hat at every point of the grid
+#: alpha in {10, 1000} x rho in {0.01, 0.05, 0.5, 0.9} x lambda_A in {1.5, 4, 10, 20}
+#: (worst 6.3e-9, 2.1 ms); d = 5, N = 12 is as fast on rho >= 0.05 but misses 1e-8 at rho = 0.01
 DEFAULT_DISCRETISATION = Discretisation(intervals=16, degree=4, scheme="legendre", mesh="graded")
 
 
