@@ -22,7 +22,10 @@ def grow_step(ds: float, newton_iterations: int, options: ContinuationOptions) -
         Corrector iterations it needed.
     options : ContinuationOptions
     """
-    if newton_iterations <= options.easy_newton_iterations:
+    # the chord corrector converges linearly: it needs about two more (cheap) iterations for the
+    # same closeness of the predictor as full Newton
+    easy = options.easy_newton_iterations + (2 if options.chord else 0)
+    if newton_iterations <= easy:
         ds *= options.ds_growth
     return float(min(ds, options.ds_max))
 

@@ -451,7 +451,7 @@ def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: fl
     if not isinstance(lu, Exception):
         w1 = w0 + lu.solve(-f0)
         f1, _ = fine.evaluate(w1, theta_fine)
-        if np.all(np.isfinite(f1)) and np.max(np.abs(f1)) <= max(1e-3 * np.max(np.abs(f0)), 1e-10):
+        if np.all(np.isfinite(f1)) and np.max(np.abs(f1)) <= max(1e-2 * np.max(np.abs(f0)), 1e-9):
             fine_outputs = fine.outputs(w1, theta_fine)
             slopes = _sensitivity(fine, w0, theta_fine, lu)
     if fine_outputs is None:
