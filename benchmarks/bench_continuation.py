@@ -48,6 +48,21 @@ def engine_branch(scene, ds, stretch_max=4.0, discretisation=None):
     return branch, time.perf_counter() - started
 
 
+def engine_adaptive_branch(scene, discretisation, stretch_max=4.0):
+    """The engine alone with its adaptive step (as AUTO runs), exact points at lambda_A = 1.5 and 4."""
+    problems = DroploonProblems(scene, discretisation, 1e-6)
+    start = Discretised(scene, discretisation)
+    problem = problems.problem(discretisation.intervals)
+    options = ContinuationOptions(ds=0.05, ds_max=0.25, ds_min=1e-8, p_max=stretch_max, p_targets=(1.5,),
+                                  fold_monitors=("pressure", "volume_stretch"), permc_spec="NATURAL",
+                                  newton_tol=1e-9, newton_step_tol=1e-9)
+    started = time.perf_counter()
+    branch = continuation(problem, start.guess(1.0), 1.0, options, theta=problems.theta(start))
+    elapsed = time.perf_counter() - started
+    values = {round(pt.p, 9): pt.monitors["pressure"] for pt in branch.points if pt.special in ("target:p=1.5", "bound:p_max")}
+    return branch, elapsed, values
+
+
 def natural_sweep(scene, areas):
     disc = Discretised(scene, shells.DEFAULT_DISCRETISATION)
     w = disc.guess(areas[0])
@@ -90,6 +105,20 @@ def main():
         results["solve_bvp"] = {"points_solved": len(subset), "converged": ok, "time_scaled_to_branch_s": bvp_time}
     except Exception as exc:  # benchmark must not die on the baseline
         results["solve_bvp"] = {"error": repr(exc)}
+    # engine with adaptive steps vs AUTO-07p on the same branch (error at lambda_A = 1.5 and 4)
+    adaptive = {}
+    for label, disc in (("d=4 N=8", shells.Discretisation(8, 4)), ("d=4 N=16 (default)", shells.DEFAULT_DISCRETISATION)):
+        engine_adaptive_branch(scene, disc)
+        runs = [engine_adaptive_branch(scene, disc) for _ in range(5)]
+        branch, _, values = runs[0]
+        elapsed = statistics.median(r[1] for r in runs)
+        refs = {a: shells.solve(scene, area_stretch=a, discretisation=shells.Discretisation(120, 6)).pressure for a in (1.5, 4.0)}
+        error = max(abs(values[round(a, 9)] - refs[a]) / refs[a] for a in refs)
+        adaptive[label] = {"points": len(branch.points), "time_s": elapsed, "per_step_ms": 1e3 * elapsed / (len(branch.points) - 1), "max_rel_error": error}
+    results["engine_adaptive"] = adaptive
+    auto_json = OUT / "work_precision.json"
+    if auto_json.exists():
+        results["auto_reference"] = "see benchmarks/out/work_precision.md section 3 for AUTO-07p on the same branch"
     # 3: shells.trace, paper branches
     started = time.perf_counter()
     tr = shells.trace(scene, stretch_max=4.0, deflate=False)
@@ -121,6 +150,9 @@ def main():
         b = results["solve_bvp"]
         lines.append(f"| scipy solve_bvp on the same points (scaled from {b['points_solved']}, {b['converged']} converged) | "
                      f"{b['time_scaled_to_branch_s']:.1f} s ({b['time_scaled_to_branch_s'] / e['branch_time_s']:.0f}x the engine) |")
+    for label, a in results["engine_adaptive"].items():
+        lines.append(f"| engine, adaptive step (ds <= 0.25), {label}: branch 1 -> 4 | {a['time_s'] * 1e3:.1f} ms, {a['points']} points, "
+                     f"{a['per_step_ms']:.2f} ms/step, max rel. error at lambda_A = 1.5, 4: {a['max_rel_error']:.1e} |")
     t = results["trace_default_scene_inflation"]
     lines += [
         f"| shells.trace (error estimate + adaptation at every point), inflation 1 -> 4 | {t['time_s'] * 1e3:.0f} ms, {t['points']} points, {t['per_point_ms']:.1f} ms/point |",
