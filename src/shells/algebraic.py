@@ -12,8 +12,10 @@ import numpy as np
 __all__ = ["invert_meridional_stretch"]
 
 
-def invert_meridional_stretch(law, sigma_s, lambda_phi, *, tol=1e-14, max_iter=60):
+def invert_meridional_stretch(law, sigma_s, lambda_phi, *, tol=1e-14, max_iter=60, initial=None):
     """Solve sigma_s(lambda_s, lambda_phi) = sigma_s for lambda_s (NumPy arrays, same shape).
+
+    ``initial`` (same shape, > 0) starts the iteration (default: lambda_phi).
 
     Raises
     ------
@@ -22,7 +24,8 @@ def invert_meridional_stretch(law, sigma_s, lambda_phi, *, tol=1e-14, max_iter=6
     """
     sigma_s = np.asarray(sigma_s, dtype=float)
     lambda_phi = np.broadcast_to(np.asarray(lambda_phi, dtype=float), sigma_s.shape)
-    log_ls = np.log(np.clip(lambda_phi, 1e-6, None)).copy()
+    start = lambda_phi if initial is None else np.broadcast_to(np.asarray(initial, dtype=float), sigma_s.shape)
+    log_ls = np.log(np.clip(start, 1e-6, None)).copy()
     step_h = 1e-7
     for _ in range(max_iter):
         ls = np.exp(log_ls)

@@ -1,6 +1,8 @@
 """Evaluation of collocation solutions between mesh points and transfer between meshes."""
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 __all__ = ["locate", "evaluate_states", "evaluate_algebraic", "prolongate"]
@@ -32,9 +34,44 @@ def evaluate_algebraic(discretised, w: np.ndarray, t: np.ndarray) -> np.ndarray:
     return np.einsum("mk,mxk->xm", basis, y[index])
 
 
+@lru_cache(maxsize=32)
+def _halving_matrices(degree: int, kind: str):
+    """Interpolation matrices from one interval to its two halves (node and stage values).
+
+    Returns (states (2 (d+1), d+1), end (d+1,), algebraic (2 d, d)): rows are the fine nodes
+    [0, tau] / 2 and (1 + [0, tau]) / 2 of the two halves, columns the coarse nodes.
+    """
+    from .scheme import scheme
+
+    sch = scheme(degree, kind)
+    node_points = np.concatenate([0.5 * sch.nodes, 0.5 + 0.5 * sch.nodes])
+    stage_points = np.concatenate([0.5 * sch.tau, 0.5 + 0.5 * sch.tau])
+    return sch.interpolation_matrix(node_points), sch.interpolation_matrix(np.array([1.0]))[0], sch.stage_interpolation_matrix(stage_points)
+
+
+def _prolongate_halved(coarse, w: np.ndarray, fine) -> np.ndarray:
+    """prolongate() when ``fine`` splits every interval of ``coarse`` in two: constant local matrices."""
+    lay_c, lay_f = coarse.bvp.layout, fine.bvp.layout
+    states_m, end_m, alg_m = _halving_matrices(lay_c.degree, coarse.bvp.scheme.kind)
+    z, _ = lay_c.states(w)  # (N, n_x, d + 1)
+    zf = np.einsum("pk,ixk->ipx", states_m, z)  # (N, 2 (d+1), n_x)
+    zf = zf.reshape(lay_c.intervals, 2, lay_c.degree + 1, lay_c.n_x).reshape(lay_f.intervals, lay_c.degree + 1, lay_c.n_x)
+    end = z[-1] @ end_m
+    if lay_f.n_y:
+        y = lay_c.algebraic(w)
+        yf = np.einsum("pk,ixk->ipx", alg_m, y).reshape(lay_f.intervals, lay_c.degree, lay_c.n_y).transpose(0, 2, 1)
+    else:
+        yf = np.zeros((lay_f.intervals, 0, lay_f.degree))
+    return lay_f.pack(zf.transpose(0, 2, 1), yf, end, lay_c.globals(w))
+
+
 def prolongate(coarse, w: np.ndarray, fine) -> np.ndarray:
     """Unknown vector of ``fine`` interpolating the solution ``w`` of ``coarse`` (same law)."""
     lay_f, sch_f = fine.bvp.layout, fine.bvp.scheme
+    if (lay_f.intervals == 2 * coarse.bvp.layout.intervals and sch_f is coarse.bvp.scheme
+            and np.array_equal(fine.nodes[::2], coarse.nodes)
+            and np.allclose(fine.nodes[1::2], 0.5 * (coarse.nodes[1:] + coarse.nodes[:-1]), rtol=0, atol=1e-15)):
+        return _prolongate_halved(coarse, w, fine)
     h = np.diff(fine.nodes)
     t_nodes = (fine.nodes[:-1, None] + h[:, None] * sch_f.nodes[None, :]).ravel()
     states = evaluate_states(coarse, w, t_nodes)  # (n_x, N (d+1))

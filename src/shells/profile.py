@@ -175,11 +175,12 @@ def profile_on_grid(discretised, w: np.ndarray, t: np.ndarray) -> dict:
         if np.any(apex):
             lambda_s[apex] = _apex_stretch(discretised, w)
             lambda_phi[apex] = lambda_s[apex]
-        try:
-            lambda_s[~apex] = invert_meridional_stretch(law, sigma_s[~apex], lambda_phi[~apex])
-        except ArithmeticError:  # e.g. a linear law pushed to lambda_s <= 0: interpolate the unknowns
-            from .interpolate import evaluate_algebraic
+        from .interpolate import evaluate_algebraic
 
-            lambda_s[~apex] = evaluate_algebraic(discretised, w, np.asarray(t)[~apex])[0]
+        interpolated = evaluate_algebraic(discretised, w, np.asarray(t)[~apex])[0]
+        try:  # the law inverted for the state sigma_s, from the interpolated algebraic unknowns
+            lambda_s[~apex] = invert_meridional_stretch(law, sigma_s[~apex], lambda_phi[~apex], initial=np.clip(interpolated, 1e-3, None))
+        except ArithmeticError:  # e.g. a linear law pushed to lambda_s <= 0: keep the interpolation
+            lambda_s[~apex] = interpolated
         sigma_phi = law.stresses(lambda_s, lambda_phi)[1]
     return {"r": r, "z": z, "psi": psi, "lambda_s": lambda_s, "lambda_phi": lambda_phi, "sigma_s": sigma_s, "sigma_phi": sigma_phi}

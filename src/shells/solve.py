@@ -30,15 +30,24 @@ __all__ = ["solve", "solve_all", "Solution", "ConvergenceError", "DEFAULT_DISCRE
 DEFAULT_DISCRETISATION = Discretisation(intervals=16, degree=4, scheme="legendre", mesh="graded")
 
 
-def _sensitivity(discretised, w, theta, factorization) -> dict:
-    """d(outputs)/d(control value) with a factorisation of the Jacobian at (or near) w."""
+def _sensitivity(discretised, w, theta, factorization, pressure_only: bool = False) -> dict:
+    """d(outputs)/d(control value) with a factorisation of the Jacobian at (or near) w.
+
+    The pressure is an unknown (the first global), so its derivative is a component of dw;
+    the others need the output gradients (skipped with ``pressure_only``).
+    """
     if isinstance(factorization, Exception):
         raise factorization
     rhs = np.zeros(len(w))
     rhs[_control_row(discretised)] = 1.0  # -dF/dtarget
     dw = factorization.solve(rhs)
+    pressure = float(dw[len(w) - discretised.bvp.layout.n_g])
+    if pressure_only:
+        return {"pressure": pressure}
     gradient = np.asarray(discretised.bvp.outputs_jacobian(w, theta).full())
-    return dict(zip(("area_stretch", "volume_stretch", "pressure", "apex_stress"), gradient @ dw))
+    out = dict(zip(("area_stretch", "volume_stretch", "pressure", "apex_stress"), gradient @ dw))
+    out["pressure"] = pressure
+    return out
 
 
 def _control_row(discretised) -> int:
@@ -453,7 +462,7 @@ def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: fl
         f1, _ = fine.evaluate(w1, theta_fine)
         if np.all(np.isfinite(f1)) and np.max(np.abs(f1)) <= max(1e-2 * np.max(np.abs(f0)), 1e-9):
             fine_outputs = fine.outputs(w1, theta_fine)
-            slopes = _sensitivity(fine, w0, theta_fine, lu)
+            slopes = _sensitivity(fine, w0, theta_fine, lu, pressure_only=True)
     if fine_outputs is None:
         fine_sol = solve_discretised(fine, "area_stretch", area_stretch, w0, tol=1e-12, max_iter=20)
         if fine_sol.converged:
@@ -468,6 +477,9 @@ def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: fl
     if fine_outputs is not None:
         errors = {name: abs(coarse[name] - fine_outputs[name]) for name in names}
     else:
+        if "volume_stretch" not in slopes:
+            _, jac_coarse = discretised.evaluate(w, theta)
+            slopes = _sensitivity(discretised, w, theta, _factor(jac_coarse, discretised.linear_solver))
         fine_sol = solve_discretised(fine, "pressure", coarse["pressure"], w0, tol=1e-12, max_iter=20)
         if not fine_sol.converged:
             return {name: float("nan") for name in names + ("slope", "area_stretch", "curve")}
