@@ -164,6 +164,17 @@ def test_a_branch_that_cannot_go_on_stops_with_a_reason():
     assert "critical_note" in tr.dataset.attrs
 
 
+def test_a_failing_corrector_shrinks_the_step_and_recovers():
+    scene = shells.Scene(shells.NeoHooke(alpha=10.0), 0.5)
+    reference = shells.trace(scene, stretch_max=4.0, deflate=False).dataset
+    tr = shells.trace(scene, stretch_max=4.0, deflate=False, newton_max_iter=2, ds=0.5, ds_max=1.0)
+    assert tr.inflation.statistics["rejected_newton"] > 0 and tr.inflation.statistics["retries"] > 0
+    assert tr.inflation.stop_reason == "parameter_bound"
+    i = list(tr.dataset.special.values).index("pressure_maximum")
+    j = list(reference.special.values).index("pressure_maximum")
+    assert abs(float(tr.dataset.pressure[i]) - float(reference.pressure[j])) < 1e-9
+
+
 def test_bad_settings_raise():
     scene = shells.Scene(shells.NeoHooke(alpha=1.0), 0.5)
     with pytest.raises(ValueError, match="stretch_max"):

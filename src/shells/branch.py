@@ -65,6 +65,8 @@ class BranchSettings:
         Upper bound of the number of mesh intervals.
     profile_points : int
         Number of s0 points of the stored profiles.
+    newton_max_iter : int
+        Corrector iteration limit of a continuation step (a failing corrector shrinks the step).
     """
 
     stretch_max: float = 4.0
@@ -78,6 +80,7 @@ class BranchSettings:
     max_intervals: int = 160
     max_steps: int = 3000
     profile_points: int = 201
+    newton_max_iter: int = 10
 
     def __post_init__(self):
         for name in ("stretch_max", "pressure_stop", "tol", "ds", "ds_max"):
@@ -88,7 +91,7 @@ class BranchSettings:
         if self.stretch_max <= 1.0:
             raise ValueError(f"stretch_max must exceed 1 (the reference state), got {self.stretch_max!r}")
         object.__setattr__(self, "stretch_values", tuple(float(v) for v in self.stretch_values))
-        for name in ("adapt_every", "max_intervals", "max_steps", "profile_points"):
+        for name in ("adapt_every", "max_intervals", "max_steps", "profile_points", "newton_max_iter"):
             value = getattr(self, name)
             if not isinstance(value, (int, np.integer)) or value < (0 if name == "adapt_every" else 2):
                 raise ValueError(f"{name} must be an integer >= {0 if name == 'adapt_every' else 2}, got {value!r}")
@@ -345,6 +348,7 @@ def _options(settings: BranchSettings, controller: _MeshController, direction: i
         max_steps=settings.max_steps,
         newton_tol=1e-9,
         newton_step_tol=1e-9,
+        newton_max_iter=settings.newton_max_iter,
         fold_monitors=("pressure", "volume_stretch"),
         p_targets=targets,
         adapt=controller.adapt,
