@@ -69,9 +69,9 @@ class NewtonResult:
 
 
 def _at_rounding_floor(residual_norm: float, step_norm: float, tol: float, step_tol: float) -> bool:
-    """The last update is negligible (1e-3 step_tol) while |F| sits within 1e3 tol: an
+    """The last update is negligible (1e-2 step_tol) while |F| sits within 1e3 tol: an
     ill-conditioned system at the rounding floor of its residual; more iterations cannot help."""
-    return step_norm <= 1e-3 * step_tol and residual_norm <= 1e3 * tol
+    return step_norm <= 1e-2 * step_tol and residual_norm <= 1e3 * tol
 
 
 def _max_norm(vector: np.ndarray) -> float:
