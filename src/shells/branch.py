@@ -190,7 +190,7 @@ class _MeshController:
     def point_callback(self, u, p, theta):
         disc = self.problems.discretised(self.problems.nodes(theta))
         errors = estimate_errors_at(disc, u, p)
-        outputs = disc.outputs(u, disc.theta("area_stretch", p))
+        outputs = errors.get("outputs") or disc.outputs(u, disc.theta("area_stretch", p))
         self.last_error = self._worst(errors, outputs["apex_stress"])
         if outputs["min_tension"] < -self.settings.tol:
             # compression inside the meridian with positive pressure: an under-resolved corner

@@ -39,12 +39,15 @@ class SparseEvaluator:
         self._buffer.set_arg(1, memoryview(self._theta))
         self._buffer.set_res(0, memoryview(self._f))
         self._buffer.set_res(1, memoryview(self._jac))
+        # a validated CSC template: copying it with new values skips SciPy's format checks
+        self._template = sps.csc_matrix((np.zeros(len(self.row)), self.row, self.colind), shape=(size, size))
 
     def __call__(self, w, theta):
         self._w[:] = w
         self._theta[:] = theta
         self._trigger()
-        j = sps.csc_matrix((self._jac.copy(), self.row, self.colind), shape=(self.size, self.size))
+        j = self._template.copy()
+        j.data[:] = self._jac
         return self._f.copy(), j
 
 

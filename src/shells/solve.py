@@ -492,4 +492,5 @@ def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: fl
     errors["slope"] = slope
     errors["area_stretch"] = errors["pressure"] / abs(slope) if slope != 0 else float("inf")
     errors["curve"] = errors["pressure"] / float(np.hypot(1.0, slope))
+    errors["outputs"] = coarse  # the outputs of w itself (apex stress, min tension, ...)
     return errors
