@@ -55,6 +55,20 @@ def _relative(x, reference) -> float:
     return float(np.max(np.abs(x - reference)) / np.max(np.abs(reference)))
 
 
+def _backward_error(M, x, b) -> float:
+    """Normwise backward error |M x - b| / (|M| |x| + |b|) (inf-norms): ~1e-16 for a stable solve."""
+    M = sparse.csr_matrix(M)
+    norm_m = float(abs(M).sum(axis=1).max())
+    return float(np.max(np.abs(M @ x - b)) / (norm_m * np.max(np.abs(x)) + np.max(np.abs(b))))
+
+
+def _agrees(M, x, reference, b, lu) -> bool:
+    """Backward stable, and equal to SuperLU's solution within the condition number times eps."""
+    inverse = sparse_linalg.LinearOperator(M.shape, matvec=lu.solve, rmatvec=lambda y: lu.solve(y, trans="T"), dtype=float)
+    condition = sparse_linalg.onenormest(sparse.csc_matrix(M)) * sparse_linalg.onenormest(inverse)
+    return _backward_error(M, x, b) < 1e-14 and _relative(x, reference) < max(1e-12, 1e-15 * condition)
+
+
 @pytest.fixture(scope="module")
 def jacobians():
     cache = {}
@@ -84,9 +98,10 @@ def test_solves_agree_with_superlu(jacobians, law_name, case, k):
         factorization = solver.factorize(jac.data, C, R, D)
         assert isinstance(factorization, CondensedFactorization)
         assert factorization.plan.dense == (factorization.plan.n_r <= solver.dense_limit)
-        assert _relative(factorization.solve(b), reference.solve(b)) < 1e-12
-        assert _relative(factorization.solve_transposed(b), reference.solve(b, trans="T")) < 1e-12
-        assert _relative(factorization.solve(B), reference.solve(B)) < 1e-12
+        assert _agrees(M, factorization.solve(b), reference.solve(b), b, reference)
+        assert _agrees(M.T, factorization.solve_transposed(b), reference.solve(b, trans="T"), b, sparse_linalg.splu(sparse.csc_matrix(M.T)))
+        for column in range(B.shape[1]):
+            assert _agrees(M, factorization.solve(B)[:, column], reference.solve(B)[:, column], B[:, column], reference)
         assert factorization.solve(B).shape == B.shape
 
 
