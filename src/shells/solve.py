@@ -237,46 +237,10 @@ def _newton(discretised: Discretised, w0, theta, tol, max_iter):
     return newton(discretised.evaluate, w0, theta, tol=tol, max_iter=max_iter, linear_solver=discretised.linear_solver)
 
 
-def _rootfinder(bvp):
-    """CasADi's Newton rootfinder on the collocation residual (C loop, CSparse LU), built once per BVP."""
-    if getattr(bvp, "_rootfinder", None) is None:
-        import casadi as ca
-
-        w, theta, residual, _ = bvp.symbols
-        options = {"linear_solver": "csparse", "abstol": 1e-12, "abstolStep": 1e-14, "max_iter": 25, "error_on_fail": False}
-        bvp._rootfinder = ca.rootfinder("collocation_newton", "newton", ca.Function("F", [w, theta], [residual]), options)
-    return bvp._rootfinder
-
-
-def _fast_newton(discretised: Discretised, w0, theta, tol, max_iter):
-    """Undamped Newton entirely in C (CasADi), accepted only if it converged to the residual tolerance.
-
-    About 3x faster than the Python loop for small meshes; returns None when it fails, and the
-    caller falls back to the damped Newton (which handles poor starting points and the
-    rounding floor of ill-conditioned systems).
-    """
-    from .newton import NewtonResult
-
-    finder = _rootfinder(discretised.bvp)
-    w = np.asarray(finder(w0, theta), dtype=float).ravel()
-    stats = finder.stats()
-    if not stats.get("success", False) or not np.all(np.isfinite(w)) or stats.get("iter_count", 0) > max_iter:
-        return None
-    residual = np.asarray(discretised.bvp.residual(w, theta), dtype=float).ravel()
-    norm = float(np.max(np.abs(residual)))
-    if not norm <= 1e3 * tol:
-        return None
-    return NewtonResult(w, True, int(stats.get("iter_count", 0)), norm, 0.0, "converged")
-
-
 def solve_discretised(discretised: Discretised, control: str, target: float, w0, *, tol=1e-11, max_iter=40) -> Solution:
-    """Newton from ``w0`` for one control value; returns a Solution (possibly not converged).
-
-    The fast undamped Newton in C is tried first; if it does not converge, the damped Newton
-    (Deuflhard) starts again from ``w0``.
-    """
+    """Newton from ``w0`` for one control value; returns a Solution (possibly not converged)."""
     theta = discretised.theta(control, target)
-    result = _fast_newton(discretised, w0, theta, tol, max_iter) or _newton(discretised, w0, theta, tol, max_iter)
+    result = _newton(discretised, w0, theta, tol, max_iter)
     sol = Solution(discretised, result.w, theta, control, target, result.converged, result.iterations, result.message)
     tension = sol._outputs["min_tension"]
     if sol.converged and tension < 0:
