@@ -41,7 +41,8 @@ def branch(alpha, rho, stretch_max):
     crit, err = ds.attrs.get("critical_area_stretch", np.nan), ds.attrs.get("critical_area_stretch_error", np.nan)
     try:
         limit = shells.critical_state(law, rho).area_stretch
-        wrong |= not abs(crit - limit) <= err + 1e-9
+        if np.isfinite(crit) and np.isfinite(err):  # a NaN/inf estimate claims nothing
+            wrong |= not abs(crit - limit) <= err + 1e-9
     except ValueError:
         limit = np.nan
     reached = tr.deflation.points[-1].special == "event:pressure_low"

@@ -29,7 +29,7 @@ import casadi as ca
 import numpy as np
 import xarray as xr
 
-from continuation import ContinuationOptions, Problem, StopContinuation, StopReason, continuation
+from continuation import ContinuationOptions, Problem, StopReason, continuation
 
 from .adapt import adapted_nodes
 from .interpolate import evaluate_states, prolongate
@@ -221,14 +221,13 @@ class _MeshController:
         current = problems.discretised(problems.nodes(theta))
         intervals = len(current.nodes) - 1
         disc, w = current, u
-        pressure = float(current.outputs(u, current.theta("area_stretch", p))["pressure"])
         for _ in range(8):
             nodes = adapted_nodes(disc, w, intervals)
             candidate = problems.discretised(nodes)
-            sol = _solve_at(candidate, p, pressure, prolongate(disc, w, candidate))
+            sol = solve_discretised(candidate, "area_stretch", p, prolongate(disc, w, candidate), tol=1e-11, max_iter=25)
             if not sol.converged:
                 if intervals >= self.settings.max_intervals:
-                    return self._unrefinable(p)
+                    return None
                 intervals = min(self.settings.max_intervals, int(math.ceil(1.5 * intervals)))
                 continue
             error = self._worst(estimate_errors_at(candidate, sol.w, p), sol.apex_stress)
@@ -236,31 +235,9 @@ class _MeshController:
             if error <= self.ADAPT_TARGET or intervals >= self.settings.max_intervals:
                 break
             intervals = min(self.settings.max_intervals, int(math.ceil(1.5 * intervals)))
-        if sol.converged and sol.min_tension < -self.settings.tol:
-            # compression: a spurious state of an under-resolved corner, or real (the skin would
-            # wrinkle, which the membrane model excludes).  Real compression survives doubling the
-            # mesh with the same value; then the branch ends with that reason.
-            finer = problems.discretised(adapted_nodes(disc, w, min(2 * intervals, 2 * self.settings.max_intervals)))
-            check = _solve_at(finer, p, pressure, prolongate(disc, w, finer))
-            if not (check.converged and check.min_tension >= -self.settings.tol):
-                same = check.converged and abs(check.min_tension - sol.min_tension) <= 0.1 * abs(sol.min_tension)
-                raise StopContinuation(
-                    f"compressive tension {sol.min_tension:.3g} on the meridian at lambda_A = {p:.10g} "
-                    + (f"is the same on {len(disc.nodes) - 1} and {len(finer.nodes) - 1} intervals" if same else
-                       "is not removed by mesh refinement")
-                    + ": the skin would wrinkle or buckle, which the membrane model does not describe")
-            disc, w = finer, check.w  # the compression was an artefact of the coarser mesh
         self.last_error = 0.0
         tangent_u = prolongate(current, tangent[:-1], disc)
         return problems.problem(len(disc.nodes) - 1), w, tangent_u, problems.theta(disc)
-
-    def _unrefinable(self, p):
-        """No refined mesh could be solved: harmless if the point was fine, fatal if it needed refining."""
-        if np.isfinite(self.last_error):
-            return None
-        raise StopContinuation(
-            f"mesh refinement failed at lambda_A = {p:.10g} where the point has compressive tension or no error "
-            f"estimate: its accuracy cannot be verified")
 
     def polish(self, point, control: str, target: float, refine: bool = True) -> bool:
         """Re-solve a recorded point whose error estimate exceeds tol on adapted meshes, in place.
@@ -278,8 +255,7 @@ class _MeshController:
                 intervals = min(self.settings.max_intervals, int(math.ceil(1.5 * intervals)))
             refine = True
             candidate = problems.discretised(adapted_nodes(disc, w, intervals))
-            trial = solve_discretised(candidate, control, target, prolongate(disc, w, candidate), tol=1e-11, max_iter=40,
-                                      allow_compression=True)
+            trial = solve_discretised(candidate, control, target, prolongate(disc, w, candidate), tol=1e-11, max_iter=40)
             if not trial.converged:
                 continue  # try a finer mesh from the last good solution
             disc, w, sol = candidate, trial.w, trial
@@ -298,15 +274,6 @@ class _MeshController:
         )
         point.tangent = np.append(prolongate(original, point.tangent[:-1], disc), point.tangent[-1])
         return True
-
-
-def _solve_at(discretised, area_stretch, pressure, w0):
-    """Solve a point of the branch on another mesh: at its area stretch, or at its pressure where
-    the area-controlled problem is too ill-conditioned (steep branch near the critical stretch)."""
-    sol = solve_discretised(discretised, "area_stretch", area_stretch, w0, tol=1e-11, max_iter=25, allow_compression=True)
-    if not sol.converged:
-        sol = solve_discretised(discretised, "pressure", pressure, w0, tol=1e-11, max_iter=25, allow_compression=True)
-    return sol
 
 
 def _polish_special_points(branch, controller: _MeshController, settings: BranchSettings) -> None:

@@ -153,6 +153,12 @@ def branch_dataset(scene, settings, problems, branches: dict) -> xr.Dataset:
         stability_note="axisymmetric perturbations only; non-axisymmetric wrinkling/buckling is not modelled",
         special_points=json.dumps([{"label": labels[i], "area_stretch": float(area[i]), "pressure": float(pressure[i])} for i in range(n) if labels[i]]),
     )
+    compressed = np.nonzero(min_tension < -settings.tol)[0]
+    if len(compressed):
+        ds.attrs["compression_note"] = (
+            f"{len(compressed)} points have compressive tension on the meridian (min {float(np.nanmin(min_tension)):.3g}, "
+            f"lambda_A in [{float(area[compressed].min()):.8g}, {float(area[compressed].max()):.8g}]): solutions of the "
+            f"membrane shape equations that persist under mesh refinement; a real skin would wrinkle there")
     for name, br in branches.items():
         ds.attrs[f"{name}_stop_reason"] = str(br.stop_reason)
         ds.attrs[f"{name}_stop_message"] = br.stop_message

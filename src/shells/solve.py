@@ -237,19 +237,13 @@ def _newton(discretised: Discretised, w0, theta, tol, max_iter):
     return newton(discretised.evaluate, w0, theta, tol=tol, max_iter=max_iter, linear_solver=discretised.linear_solver)
 
 
-def solve_discretised(discretised: Discretised, control: str, target: float, w0, *, tol=1e-11, max_iter=40,
-                      allow_compression: bool = False) -> Solution:
-    """Newton from ``w0`` for one control value; returns a Solution (possibly not converged).
-
-    A solution with compressive tension somewhere on the meridian is reported as not
-    converged unless ``allow_compression`` (used internally, where the caller checks it on
-    refined meshes).
-    """
+def solve_discretised(discretised: Discretised, control: str, target: float, w0, *, tol=1e-11, max_iter=40) -> Solution:
+    """Newton from ``w0`` for one control value; returns a Solution (possibly not converged)."""
     theta = discretised.theta(control, target)
     result = _newton(discretised, w0, theta, tol, max_iter)
     sol = Solution(discretised, result.w, theta, control, target, result.converged, result.iterations, result.message)
     tension = sol._outputs["min_tension"]
-    if sol.converged and tension < 0 and not allow_compression:
+    if sol.converged and tension < 0:
         # a membrane cannot carry compression (it buckles); with positive pressure and apex
         # stress this signals an under-resolved corner near the critical stretch (a spurious
         # discrete solution) or a state beyond the critical stretch: never report it as converged
@@ -470,7 +464,7 @@ def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: fl
             fine_outputs = fine.outputs(w1, theta_fine)
             slopes = _sensitivity(fine, w0, theta_fine, lu, pressure_only=True)
     if fine_outputs is None:
-        fine_sol = solve_discretised(fine, "area_stretch", area_stretch, w0, tol=1e-12, max_iter=20, allow_compression=True)
+        fine_sol = solve_discretised(fine, "area_stretch", area_stretch, w0, tol=1e-12, max_iter=20)
         if fine_sol.converged:
             fine_outputs = fine_sol._outputs
     if slopes is None:
@@ -486,7 +480,7 @@ def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: fl
         if "volume_stretch" not in slopes:
             _, jac_coarse = discretised.evaluate(w, theta)
             slopes = _sensitivity(discretised, w, theta, _factor(jac_coarse, discretised.linear_solver))
-        fine_sol = solve_discretised(fine, "pressure", coarse["pressure"], w0, tol=1e-12, max_iter=20, allow_compression=True)
+        fine_sol = solve_discretised(fine, "pressure", coarse["pressure"], w0, tol=1e-12, max_iter=20)
         if not fine_sol.converged:
             return {name: float("nan") for name in names + ("slope", "area_stretch", "curve")}
         shift = fine_sol.area_stretch - area_stretch
