@@ -11,7 +11,7 @@ import pathlib
 
 import numpy as np
 
-from .style import AREA_LABEL, PRESSURE_LABEL, new_axes, plt
+from .style import AREA_LABEL, PRESSURE_LABEL, plt
 
 __all__ = ["fig3", "fig4", "fig6", "fig7", "fig8", "fig9", "fig10", "all_figures", "FIGURES"]
 

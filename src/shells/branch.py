@@ -23,16 +23,16 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 import xarray as xr
 
-from continuation import ContinuationOptions, Problem, StopReason, continuation
+from continuation import ContinuationOptions, Problem, continuation
 
 from .adapt import adapted_nodes
-from .interpolate import evaluate_states, prolongate
+from .interpolate import prolongate
 from .mesh import Discretisation
 from .scene import Scene
 from .solve import DEFAULT_DISCRETISATION, Discretised, estimate_errors_at, solve_discretised
@@ -217,7 +217,7 @@ class _MeshController:
         return not (self.last_error <= self.ADAPT_TRIGGER)
 
     def adapt(self, u, p, tangent, theta):
-        problems, tol = self.problems, self.settings.tol
+        problems = self.problems
         current = problems.discretised(problems.nodes(theta))
         intervals = len(current.nodes) - 1
         disc, w = current, u

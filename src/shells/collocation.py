@@ -158,7 +158,7 @@ class CompiledBVP:
 
     def _build(self):
         lay, m = self.layout, self.model
-        n_x, n_y, d, n = lay.n_x, lay.n_y, lay.degree, self.intervals
+        n_x, d, n = lay.n_x, lay.degree, self.intervals
         w = ca.SX.sym("w", lay.size)
         theta = ca.SX.sym("theta", self.theta_size)
         nodes = theta[: n + 1]

@@ -17,7 +17,7 @@ only.  The shape equations treat it separately (see ``shells.collocation``).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import ClassVar
 
 import casadi as ca
