@@ -25,12 +25,12 @@ import numpy as np
 HERE = pathlib.Path(__file__).parent
 sys.path.insert(0, str(HERE))
 
+from common import machine_info  # noqa: E402
+
 import shells  # noqa: E402
 from continuation import ContinuationOptions, continuation  # noqa: E402
 from shells.branch import DroploonProblems  # noqa: E402
 from shells.solve import Discretised, solve_discretised  # noqa: E402
-
-from common import machine_info  # noqa: E402
 
 OUT = HERE / "out"
 

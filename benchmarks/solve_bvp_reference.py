@@ -155,7 +155,7 @@ class _Problem:
         return ls, lp
 
     def fun(self, x, y, p):
-        r, z, psi, ss = y[0], y[1], y[2], y[3]
+        r, psi, ss = y[0], y[2], y[3]
         P = p[0]
         ls, lp = self._stretches(x, y)
         _, sp = self.law.stress(ls, lp)

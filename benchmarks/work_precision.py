@@ -46,13 +46,13 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common  # noqa: E402  (puts tests/ and benchmarks/auto07p/ on sys.path)
 from common import OUT, fmt_err, fmt_time, measure, median, rel_err  # noqa: E402
+from solve_bvp_reference import solve_bvp_equilibrium  # noqa: E402
+from tqdm.auto import tqdm  # noqa: E402
 
 import shells  # noqa: E402
 import shells.adapt  # noqa: E402
 from shells.collocation import compiled_bvp  # noqa: E402
 from shells.solve import solve_discretised  # noqa: E402
-from solve_bvp_reference import solve_bvp_equilibrium  # noqa: E402
-from tqdm.auto import tqdm  # noqa: E402
 
 TARGET = 1e-8            # accuracy of interest (relative error in DeltaP_hat)
 REFERENCE_CHECK = 1e-10  # required agreement of the reference with the shooting solver

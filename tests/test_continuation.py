@@ -1,4 +1,4 @@
-"""Tests of the generic pseudo-arclength continuation engine (src/continuation)."""
+"""Tests of the generic pseudo-arclength continuation engine (continuation)."""
 from __future__ import annotations
 
 import json
@@ -17,7 +17,7 @@ from continuation import (
     continuation,
     natural_continuation,
 )
-from continuation.linalg import BorderedAssembler, lu_determinant_sign, permutation_parity, factorize
+from continuation.linalg import BorderedAssembler, factorize, lu_determinant_sign, permutation_parity
 from continuation.metric import ArclengthMetric
 
 # Continuous Bratu fold (u'' + p e^u = 0, u(0) = u(1) = 0).  Exact solutions

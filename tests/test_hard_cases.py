@@ -8,7 +8,6 @@ import pytest
 import scipy.sparse.linalg as spla
 
 import shells
-from shells.solve import Discretised
 
 
 def condition_estimate(discretised, w, theta):
@@ -88,6 +87,7 @@ def test_gibbs_on_a_wide_capillary_ends_at_the_flat_disc():
     assert float(ds.apex_stress.min()) > 0.8
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("alpha", [1e-3, 1e3])
 def test_extreme_elastocapillary_numbers(alpha):
     law = shells.NeoHooke(alpha=alpha)

@@ -1,4 +1,4 @@
-"""Static condensation of the collocation Jacobian (src/shells/linsolve.py) against SuperLU.
+"""Static condensation of the collocation Jacobian (shells/linsolve.py) against SuperLU.
 
 Run ``python tests/test_linsolve.py`` (or ``DROPLOON_BENCH=1 pytest -k timing -s``) for a
 timing comparison with SuperLU.

@@ -1,9 +1,9 @@
 """The collocation BVP against the independent shooting solver (tests/reference_shooting.py)."""
 import numpy as np
 import pytest
+from reference_shooting import shoot_equilibrium
 
 import shells
-from reference_shooting import shoot_equilibrium
 
 GRID = [(a, r, l) for a in (0.1, 0.5, 1.0, 10.0) for r in (0.1, 0.5, 0.9) for l in (0.9, 1.5, 3.0)]
 

@@ -8,8 +8,8 @@ monitors and events, the length of ``initial_tangent``) are done by
 """
 from __future__ import annotations
 
-import math
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Optional, Sequence
 

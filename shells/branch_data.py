@@ -78,7 +78,7 @@ def critical_extrapolation(pressures, areas, area_errors):
 
 
 def branch_dataset(scene, settings, problems, branches: dict) -> xr.Dataset:
-    from droploon import __version__
+    from ._version import __version__
 
     ordered = _points(branches)
     n = len(ordered)

@@ -44,8 +44,9 @@ import scipy.linalg.lapack as lapack
 import scipy.sparse as sparse
 import scipy.sparse.linalg as sparse_linalg
 
-from continuation.linalg import (BorderedAssembler, SingularMatrixError, factorize as superlu_factorize,
-                                 lu_determinant_sign, permutation_parity, solve as superlu_solve)
+from continuation.linalg import BorderedAssembler, SingularMatrixError, lu_determinant_sign, permutation_parity
+from continuation.linalg import factorize as superlu_factorize
+from continuation.linalg import solve as superlu_solve
 
 __all__ = ["CondensedSolver", "CondensedFactorization", "SuperLUFactorization", "condensed_solver",
            "DENSE_LIMIT", "SingularMatrixError"]

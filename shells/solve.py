@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .collocation import compiled_bvp
 from .analytic import sector_radius
+from .collocation import compiled_bvp
 from .guess import sector_guess
 from .linsolve import condensed_solver
 from .mesh import Discretisation

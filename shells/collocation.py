@@ -21,6 +21,7 @@ through the parameter vector ``theta``; the CasADi functions are built once per
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import casadi as ca
 import numpy as np
 

@@ -21,8 +21,7 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sparse
 
-from .linalg import (BorderedAssembler, CustomFactorization, PlainLU, SingularMatrixError,
-                     jacobian_product)
+from .linalg import BorderedAssembler, CustomFactorization, PlainLU, SingularMatrixError, jacobian_product
 from .sparse_ad import sparse_jacobian
 
 __all__ = ["Problem", "Linearization", "RESERVED_NAMES"]
