@@ -16,7 +16,7 @@ Neo-Hookean droploon, alpha in {1, 10} x rho in {0.05, 0.5, 0.9}, lambda_A in {0
 2. Per equilibrium: median time of repeated solves (after a warm-up call; the CasADi build is
    timed separately) and the relative error in DeltaP_hat, for the package's collocation
    (degree x intervals x mesh, and an adaptive solve: graded mesh, then one or two
-   re-equidistributions with shells.adapt.adapt and re-solves), for shooting (rtol) and for
+   re-equidistributions with shells.collocation.adapt and re-solves), for shooting (rtol) and for
    scipy's solve_bvp (benchmarks/solve_bvp_reference.py, tol).
 3. Per branch (lambda_A from 1 to 4): shells.trace (tol), a natural-parameter sweep of
    shells.solve warm-started with ``initial=``, and AUTO-07p (benchmarks/auto07p/run_auto.py,
@@ -50,7 +50,7 @@ from solve_bvp_reference import solve_bvp_equilibrium  # noqa: E402
 from tqdm.auto import tqdm  # noqa: E402
 
 import shells  # noqa: E402
-import shells.adapt  # noqa: E402
+import shells.collocation  # noqa: E402
 from shells.collocation import compiled_bvp  # noqa: E402
 from shells.solve import solve_discretised  # noqa: E402
 
@@ -179,7 +179,7 @@ def _adaptive_procedure(scene, lam, d, n, passes):
         if not ok:
             stages.append((math.nan, math.nan, False))
             continue
-        new, w0 = shells.adapt.adapt(disc, w)
+        new, w0 = shells.collocation.adapt(disc, w)
         s = solve_discretised(new, "area_stretch", lam, w0)
         ok = s.converged
         stages.append((time.perf_counter() - t0, s.pressure, s.converged))

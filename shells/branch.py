@@ -30,9 +30,9 @@ import numpy as np
 import xarray as xr
 
 from continuation import ContinuationOptions, Problem, continuation
+from continuation.collocation import CondensedSolver, prolongate
 
-from .adapt import adapted_nodes
-from .interpolate import prolongate
+from .collocation import adapted_nodes, compiled_bvp
 from .mesh import Discretisation
 from .scene import Scene
 from .solve import DEFAULT_DISCRETISATION, Discretised, estimate_errors_at, solve_discretised
@@ -104,9 +104,8 @@ _PROBLEMS: dict = {}
 class DroploonProblems:
     """The continuation problems of one scene, one per number of intervals (cached).
 
-    The residual is F(u, p, theta) with u the collocation unknowns, p = lambda_A and theta =
-    [mesh nodes, law parameters, rho, control weights of area control]; the target entry of
-    the BVP parameter vector is p.
+    The residual is F(u, p, theta) with u the collocation unknowns, p = lambda_A and theta the
+    BVP parameter vector of area control without its ``target`` field (the last one), which is p.
     """
 
     def __init__(self, scene: Scene, discretisation: Discretisation, pressure_stop: float):
@@ -120,11 +119,16 @@ class DroploonProblems:
         return Discretised(self.scene, self.base.with_mesh(nodes), nodes)
 
     def theta(self, discretised: Discretised) -> np.ndarray:
-        return discretised.theta("area_stretch", 1.0)[:-1]
+        full = discretised.theta("area_stretch", 1.0)
+        target = discretised.bvp.parameters.slices["target"]
+        assert target.stop == full.size, "the continuation parameter must be the last BVP parameter"
+        return full[: target.start]
 
     def nodes(self, theta: np.ndarray) -> np.ndarray:
-        n_intervals = len(theta) - (self.scene.model.parameter_vector().size + 1 + 3) - 1
-        return theta[: n_intervals + 1]
+        """The mesh of a branch theta: the leading field, all but the model parameters (target excluded)."""
+        bvp = compiled_bvp(self.scene.model, 2, self.base.degree, self.base.scheme)
+        n_model = bvp.parameters.size - bvp.parameters.slices["mesh"].stop - 1
+        return theta[: len(theta) - n_model]
 
     def problem(self, intervals: int) -> Problem:
         key = (type(self.scene.model), intervals, self.base.degree, self.base.scheme, self.pressure_stop)
@@ -134,39 +138,33 @@ class DroploonProblems:
 
     def _build(self, intervals: int) -> Problem:
         d = self.base
-        from .collocation import compiled_bvp
-
         bvp = compiled_bvp(self.scene.model, intervals, d.degree, d.scheme)
         u = ca.SX.sym("u", bvp.size)
         p = ca.SX.sym("lambda_A")
         theta = ca.SX.sym("theta", bvp.theta_size - 1)
         full = ca.vertcat(theta, p)
-        outputs = bvp.outputs(u, full)
+        outputs = dict(zip(bvp.output_names, ca.vertsplit(bvp.outputs(u, full))))
         residual = ca.Function("droploon", [u, p, theta], [bvp.residual(u, full)])
         scalar = lambda name, expr: ca.Function(name, [u, p, theta], [expr])
-        monitors = {
-            "pressure": scalar("pressure", outputs[2]),
-            "volume_stretch": scalar("volume_stretch", outputs[1]),
-            "apex_stress": scalar("apex_stress", outputs[3]),
-        }
+        monitors = {name: scalar(name, outputs[name]) for name in ("pressure", "volume_stretch", "apex_stress")}
         events = {
-            "pressure_low": scalar("pressure_low", outputs[2] - self.pressure_stop),
+            "pressure_low": scalar("pressure_low", outputs["pressure"] - self.pressure_stop),
             # the apex stress is ~ DeltaP_hat R near the critical stretch: stop only well below
-            "apex_stress_low": scalar("apex_stress_low", outputs[3] - 0.1 * self.pressure_stop),
+            "apex_stress_low": scalar("apex_stress_low", outputs["apex_stress"] - 0.1 * self.pressure_stop),
         }
         # static condensation of the collocation Jacobian for every (bordered) factorisation of
         # the engine: u is the BVP unknown vector, so J_u is the BVP Jacobian (same pattern)
-        from .linsolve import CondensedSolver, condensed_solver
-
-        solver = condensed_solver(bvp)
+        solver = bvp.condensed_solver
         problem = Problem(residual, monitors=monitors, events=events, name=f"droploon N={intervals}",
                           linear_solver=solver)
         if solver is not None and not solver.matches(problem.jacobian_pattern):
             try:
-                problem.linear_solver = CondensedSolver(bvp.layout, problem.jacobian_pattern)
+                problem.linear_solver = CondensedSolver(bvp.layout, problem.jacobian_pattern,
+                                                        left_rows=bvp.rows["left"].stop)
             except ValueError:
                 problem.linear_solver = None  # SuperLU
         return problem
+
 
 
 # ---------------------------------------------------------------------------- hooks

@@ -56,8 +56,8 @@ def _derivatives(problems, point):
     bvp = disc.bvp
     t_u = point.tangent[:-1]
     full = np.concatenate([point.theta, [point.p]])
-    jac = np.asarray(bvp.outputs_jacobian(point.u, full).full())  # rows: A/A0, V/V0, P, apex
-    return float(jac[2] @ t_u), float(jac[1] @ t_u)
+    jac = dict(zip(bvp.observable_names, np.asarray(bvp.outputs_jacobian(point.u, full).full())))
+    return float(jac["pressure"] @ t_u), float(jac["volume_stretch"] @ t_u)
 
 
 def critical_extrapolation(pressures, areas, area_errors):

@@ -1,234 +1,102 @@
-"""The shape equations as a CasADi orthogonal-collocation boundary-value problem.
+"""The droploon shape model discretised by collocation: a scene bound to a mesh.
 
-Unknowns ``w`` (ordered interval by interval so that the Jacobian is banded with a border):
-
-    for each interval i = 0..N-1:  Z_i = [x at tau = 0, x at tau_1..tau_d]  (n_x (d + 1))
-                                   Y_i = y at tau_1..tau_d                  (n_y d)
-    x at the rim                                                            (n_x)
-    globals g                                                               (n_g)
-
-The state unknowns are deviations from the reference sector (see ``shells.equations``).
-Residuals: apex conditions r = z = psi = 0; per interval the collocation equations
-Z C - h L0 (f - f_ref) = 0, the algebraic equations, and continuity Z D - x_next = 0; the rim condition
-r = rho; the control equation; the global equations of the model (Gibbs: the tension law).
-
-The control equation is  c_A (A/A0 - target) + c_V (V/V0 - target) + c_P (DeltaP_hat - target)
-with the weights (c_A, c_V, c_P) a numeric input, so one compiled function serves area,
-volume and pressure control.  All numbers (mesh nodes, law parameters, rho, control) enter
-through the parameter vector ``theta``; the CasADi functions are built once per
-(law type, N, degree, scheme) and cached.
+:func:`compiled_bvp` compiles the declared shape model of a law (:func:`shells.model.shape_model`)
+with the generic collocation layer (:mod:`continuation.collocation`), once per
+(law type, intervals, degree, scheme); :class:`Discretised` binds a scene and a mesh to it and
+provides what the solvers need: the parameter vector of a control, the sector starting guess,
+the outputs by name, the refined mesh of the error estimates and the transfer between meshes.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Dict
 
-import casadi as ca
 import numpy as np
 
-from continuation.sparse_ad import sparse_jacobian
+from continuation.collocation import CompiledBVP
+from continuation.collocation import adapted_nodes as _adapted_nodes
+from continuation.collocation import compiled_bvp as _compiled_bvp
+from continuation.collocation import prolongate as _prolongate
 
-from .equations import reference_derivative, reference_states, shape_model
-from .scheme import scheme as get_scheme
+from .mesh import Discretisation, apex_density
+from .model import CONTROLS, control_parameters, shape_model
+from .scene import Scene
 
-__all__ = ["CompiledBVP", "compiled_bvp", "CONTROLS", "OUTPUT_NAMES"]
-
-CONTROLS = {"area_stretch": (1.0, 0.0, 0.0), "volume_stretch": (0.0, 1.0, 0.0), "pressure": (0.0, 0.0, 1.0)}
-OUTPUT_NAMES = ("area_stretch", "volume_stretch", "pressure", "apex_stress", "first_integral_error", "min_tension")
-
-
-def _reference(rho):
-    """L0, A0, V0 of the reference sector as CasADi expressions of rho."""
-    c = ca.sqrt(1.0 - rho ** 2)
-    length = np.pi - ca.asin(rho)
-    area = 2.0 * np.pi * (1.0 + c)
-    volume = np.pi * (2.0 + 3.0 * c - c ** 3) / 3.0
-    return length, area, volume
-
-
-@dataclass
-class Layout:
-    """Index bookkeeping of the unknown vector (NumPy index arrays)."""
-
-    n_x: int
-    n_y: int
-    n_g: int
-    intervals: int
-    degree: int
-
-    @property
-    def block(self) -> int:
-        return self.n_x * (self.degree + 1) + self.n_y * self.degree
-
-    @property
-    def size(self) -> int:
-        return self.intervals * self.block + self.n_x + self.n_g
-
-    def states(self, w: np.ndarray):
-        """State values at the interpolation nodes, shape (N, n_x, d + 1), and at the rim (n_x,)."""
-        blocks = w[: self.intervals * self.block].reshape(self.intervals, self.block)
-        z = blocks[:, : self.n_x * (self.degree + 1)].reshape(self.intervals, self.degree + 1, self.n_x)
-        end = w[self.intervals * self.block : self.intervals * self.block + self.n_x]
-        return np.transpose(z, (0, 2, 1)), end
-
-    def algebraic(self, w: np.ndarray):
-        """Algebraic values at the collocation points, shape (N, n_y, d)."""
-        blocks = w[: self.intervals * self.block].reshape(self.intervals, self.block)
-        y = blocks[:, self.n_x * (self.degree + 1) :].reshape(self.intervals, self.degree, self.n_y)
-        return np.transpose(y, (0, 2, 1))
-
-    def globals(self, w: np.ndarray):
-        return w[-self.n_g :]
-
-    def pack(self, z: np.ndarray, y: np.ndarray, end: np.ndarray, g: np.ndarray) -> np.ndarray:
-        """Inverse of :meth:`states` / :meth:`algebraic` / :meth:`globals`."""
-        zz = np.transpose(z, (0, 2, 1)).reshape(self.intervals, -1)
-        yy = np.transpose(y, (0, 2, 1)).reshape(self.intervals, -1)
-        return np.concatenate([np.hstack([zz, yy]).ravel(), np.asarray(end, float), np.asarray(g, float)])
-
-
-class CompiledBVP:
-    """CasADi functions of the collocation BVP for one law type and discretisation structure.
-
-    Functions (all take ``w`` of size :attr:`size` and ``theta``):
-
-    * ``residual(w, theta) -> F`` (size n)
-    * ``residual_jacobian(w, theta) -> (F, J)`` with J sparse n x n
-    * ``outputs(w, theta) -> [A/A0, V/V0, DeltaP_hat, apex stress, max first-integral error]``
-    * ``parameter_jacobian(w, theta) -> dF/dtheta`` (for sensitivities)
-    """
-
-    def __init__(self, law, intervals: int, degree: int, kind: str):
-        self.model = shape_model(law)
-        self.scheme = get_scheme(degree, kind)
-        self.intervals = int(intervals)
-        m = self.model
-        self.layout = Layout(m.n_states, m.n_algebraic, m.n_globals, self.intervals, self.scheme.degree)
-        self.n_law_params = m.n_law_params
-        # theta = [mesh nodes (N + 1), law params, rho, control weights (3), target]
-        self.theta_size = self.intervals + 1 + self.n_law_params + 1 + 3 + 1
-        self._build()
-
-    # ------------------------------------------------------------------ parameters
-    def theta(self, nodes, law_params, rho, control: str, target: float) -> np.ndarray:
-        nodes = np.asarray(nodes, dtype=float)
-        if nodes.shape != (self.intervals + 1,):
-            raise ValueError(f"mesh has {nodes.size} nodes, the compiled BVP expects {self.intervals + 1}")
-        if control not in CONTROLS:
-            raise ValueError(f"control must be one of {tuple(CONTROLS)}, got {control!r}")
-        return np.concatenate([nodes, np.asarray(law_params, float), [rho], CONTROLS[control], [target]])
-
-    @property
-    def size(self) -> int:
-        return self.layout.size
-
-    # ------------------------------------------------------------------ build
-    def _interval_function(self):
-        m, sch = self.model, self.scheme
-        n_x, n_y, n_g, d = m.n_states, m.n_algebraic, m.n_globals, sch.degree
-        block = ca.SX.sym("block", self.layout.block)
-        z = ca.reshape(block[: n_x * (d + 1)], n_x, d + 1)  # column j: states at node j
-        y = ca.reshape(block[n_x * (d + 1) :], n_y, d)  # column j: algebraics at tau_j
-        x_next = ca.SX.sym("x_next", n_x)
-        t0 = ca.SX.sym("t0")
-        h = ca.SX.sym("h")
-        g = ca.SX.sym("g", n_g)
-        params = ca.SX.sym("params", m.n_law_params)
-        rho = ca.SX.sym("rho")
-        length, _, _ = _reference(rho)
-        s0 = length * (t0 + h * ca.DM(sch.tau).T)  # 1 x d
-        # states are deviations from the reference sector; the model sees the full states
-        xc = z[:, 1:] + reference_states(s0, n_x)
-        f, alg = m.dynamics(xc, y, g, s0, params)
-        colloc = ca.mtimes(z, ca.DM(sch.derivative)) - h * length * (f - reference_derivative(s0, n_x))
-        continuity = ca.mtimes(z, ca.DM(sch.end)) - x_next
-        lambda_s = m.stretch(xc, y, g)
-        r, psi = xc[0, :], xc[2, :]
-        w_quad = h * length * ca.DM(sch.weights).T
-        # area and volume as their deviations from the reference (exact integrals A0, V0
-        # added later), so that the reference state is reproduced to rounding
-        r0 = ca.sin(s0)
-        area = ca.sum2(w_quad * 2.0 * np.pi * (r * lambda_s - r0))
-        volume = ca.sum2(w_quad * np.pi * (r ** 2 * lambda_s * ca.sin(psi) - r0 ** 3))
-        first_integral = ca.mmax(ca.fabs(m.sigma_s(xc, y, g) * ca.sin(psi) - g[0] * r))  # sigma_s sin psi = DP r / 2
-        residual = ca.vertcat(ca.vec(colloc), ca.vec(alg), continuity)
-        return ca.Function(
-            "interval",
-            [block, x_next, t0, h, g, params, rho],
-            [residual, area, volume, first_integral, m.min_tension(xc, y, g, s0, params)],
-        )
-
-    def _build(self):
-        lay, m = self.layout, self.model
-        n_x, d, n = lay.n_x, lay.degree, self.intervals
-        w = ca.SX.sym("w", lay.size)
-        theta = ca.SX.sym("theta", self.theta_size)
-        nodes = theta[: n + 1]
-        k = n + 1
-        params = theta[k : k + self.n_law_params]
-        k += self.n_law_params
-        rho = theta[k]
-        weights = theta[k + 1 : k + 4]
-        target = theta[k + 4]
-
-        blocks = ca.reshape(w[: n * lay.block], lay.block, n)
-        z_all = blocks[: n_x * (d + 1), :]
-        x_end = w[n * lay.block : n * lay.block + n_x]
-        g = w[n * lay.block + n_x :]
-        x_start = z_all[:n_x, :]  # state at tau = 0 of each interval
-        x_next = ca.horzcat(x_start[:, 1:], x_end)
-        t0 = nodes[:n].T
-        h = (nodes[1:] - nodes[:n]).T
-
-        mapped = self._interval_function().map(n)
-        res, area_i, vol_i, fi_i, tension_i = mapped(blocks, x_next, t0, h, g, params, rho)
-
-        _, area0, volume0 = _reference(rho)
-        area_stretch = 1.0 + ca.sum2(area_i) / area0
-        volume_stretch = 1.0 + ca.sum2(vol_i) / volume0
-        pressure = g[0]
-        control = (
-            weights[0] * (area_stretch - target)
-            + weights[1] * (volume_stretch - target)
-            + weights[2] * (pressure - target)
-        )
-        apex = z_all[:3, 0]  # r, z, psi at the apex (deviations = values there)
-        rim = x_end[0]  # r - sin(L0) = r - rho at the rim
-        residual = ca.vertcat(
-            apex,
-            ca.vec(res),
-            rim,
-            control,
-            m.global_residuals(area_stretch, g, params),
-        )
-        outputs = ca.vertcat(area_stretch, volume_stretch, pressure, m.apex_stress(z_all[:, 0], g), ca.mmax(fi_i), ca.mmin(tension_i))
-        jac = sparse_jacobian(residual, w)
-        self.residual = ca.Function("residual", [w, theta], [residual])
-        self.residual_jacobian = ca.Function("residual_jacobian", [w, theta], [residual, jac])
-        self.outputs = ca.Function("outputs", [w, theta], [outputs])
-        self.outputs_jacobian = ca.Function("outputs_jacobian", [w, theta], [sparse_jacobian(outputs[:4], w, min_dense=0)])
-        sp = jac.sparsity()
-        self.jacobian_pattern = (np.array(sp.row(), dtype=np.int32), np.array(sp.colind(), dtype=np.int32))
-        self.symbols = (w, theta, residual, outputs)
-        self._parameter_jacobian = None
-
-    @property
-    def parameter_jacobian(self) -> ca.Function:
-        """dF/dtheta (w, theta) -> sparse (n, n_theta), built on first use (for sensitivities)."""
-        if self._parameter_jacobian is None:
-            w, theta, residual, _ = self.symbols
-            self._parameter_jacobian = ca.Function("parameter_jacobian", [w, theta], [ca.jacobian(residual, theta)])
-        return self._parameter_jacobian
-
-
-_CACHE: dict = {}
+__all__ = ["compiled_bvp", "Discretised", "CONTROLS", "adapted_nodes", "adapt"]
 
 
 def compiled_bvp(law, intervals: int, degree: int, kind: str) -> CompiledBVP:
-    """The cached :class:`CompiledBVP` for the law's *type* and the discretisation structure.
+    """The cached compiled shape model for the law's *type* and the discretisation structure.
 
     Parameter values are inputs, so every law of one type shares the compiled functions.
     """
-    key = (type(law), int(intervals), int(degree), kind)
-    if key not in _CACHE:
-        _CACHE[key] = CompiledBVP(law, intervals, degree, kind)
-    return _CACHE[key]
+    return _compiled_bvp(shape_model(law), intervals, degree, kind, key=type(law))
+
+
+@dataclass
+class Discretised:
+    """A scene bound to a discretisation: the compiled BVP, its mesh, evaluator and linear solver."""
+
+    scene: Scene
+    discretisation: Discretisation
+    nodes: np.ndarray = field(default=None)
+
+    def __post_init__(self):
+        ref = self.scene.reference
+        if self.nodes is None:
+            self.nodes = self.discretisation.nodes(ref.rho, ref.length)
+        d = self.discretisation
+        self.bvp = compiled_bvp(self.scene.model, d.intervals, d.degree, d.scheme)
+        #: buffered (F, J) evaluator of the compiled BVP (returns copies: safe to share in one thread)
+        self.evaluate = self.bvp.evaluator
+        #: static condensation of the Jacobian (None: SuperLU)
+        self.linear_solver = self.bvp.condensed_solver
+
+    def parameter_values(self, control: str, target: float) -> Dict[str, float]:
+        """The model parameters by name: the law's, the capillary ratio and the control."""
+        law = self.scene.model
+        values = dict(zip(law.parameter_names, law.parameter_vector()))
+        values["capillary_ratio"] = self.scene.capillary_ratio
+        values.update(control_parameters(control, target))
+        return values
+
+    def theta(self, control: str, target: float) -> np.ndarray:
+        return self.bvp.theta(self.nodes, self.parameter_values(control, target))
+
+    def guess(self, area_stretch: float) -> np.ndarray:
+        from .guess import sector_guess
+
+        return sector_guess(self.bvp, self.scene.model, self.scene.capillary_ratio, self.nodes, area_stretch)
+
+    def outputs(self, w: np.ndarray, theta: np.ndarray) -> Dict[str, float]:
+        """Observables and diagnostics of the model by name (see :mod:`shells.model`)."""
+        return self.bvp.output_values(w, theta)
+
+    def with_nodes(self, nodes) -> "Discretised":
+        """The same scene on another mesh (any number of intervals)."""
+        nodes = np.asarray(nodes, dtype=float)
+        return Discretised(self.scene, self.discretisation.with_mesh(nodes), nodes)
+
+    def refined(self) -> "Discretised":
+        """The same scene with every mesh interval split in two."""
+        mid = 0.5 * (self.nodes[1:] + self.nodes[:-1])
+        return self.with_nodes(np.sort(np.concatenate([self.nodes, mid])))
+
+    def prolongate(self, w: np.ndarray, fine: "Discretised") -> np.ndarray:
+        """Evaluate the collocation polynomials of ``w`` at the unknowns of another mesh."""
+        return _prolongate(self, w, fine)
+
+
+def adapted_nodes(discretised: Discretised, w: np.ndarray, intervals: int = None) -> np.ndarray:
+    """De Boor equidistribution of the solution's monitor, with the apex cluster of the shape equations.
+
+    The apex is a regular singular point where the node values converge at order 4 only: a small
+    geometric cluster there (its weight follows the mean density) keeps the apex stress accurate.
+    """
+    return _adapted_nodes(discretised, w, intervals, extra_density=apex_density)
+
+
+def adapt(discretised: Discretised, w: np.ndarray, intervals: int = None):
+    """A new Discretised on the adapted mesh and the solution interpolated onto it."""
+    new = discretised.with_nodes(adapted_nodes(discretised, w, intervals))
+    return new, discretised.prolongate(w, new)

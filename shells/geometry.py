@@ -9,9 +9,46 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
-__all__ = ["check_capillary_ratio", "ReferenceSector", "sector_area", "sector_volume"]
+__all__ = ["check_capillary_ratio", "ReferenceSector", "sector_area", "sector_volume",
+           "reference_cos_rim", "reference_length", "reference_area", "reference_volume", "reference_shape"]
+
+
+def _ops(x):
+    """The math module for x: CasADi for symbols, NumPy for numbers."""
+    return ca if isinstance(x, (ca.SX, ca.MX, ca.DM)) else np
+
+
+# the reference sector, written once for numbers and CasADi symbols of rho
+def reference_cos_rim(rho):
+    """sqrt(1 - rho^2) = -cos(L0)."""
+    return _ops(rho).sqrt(1.0 - rho ** 2)
+
+
+def reference_length(rho):
+    """Undeformed meridian length L0 = pi - arcsin(rho)."""
+    ops = _ops(rho)
+    return np.pi - (ops.asin(rho) if ops is ca else ops.arcsin(rho))
+
+
+def reference_area(rho):
+    """A0 = 2 pi (1 + sqrt(1 - rho^2))."""
+    return 2.0 * np.pi * (1.0 + reference_cos_rim(rho))
+
+
+def reference_volume(rho):
+    """V0 = pi (2 + 3c - c^3) / 3 with c = sqrt(1 - rho^2)."""
+    c = reference_cos_rim(rho)
+    return np.pi * (2.0 + 3.0 * c - c ** 3) / 3.0
+
+
+def reference_shape(s0):
+    """(r0, z0, psi0) and their s0-derivatives on the reference sphere: (sin, 1 - cos, s0), (cos, sin, 1)."""
+    ops = _ops(s0)
+    one = ca.DM.ones(1, s0.shape[1]) if ops is ca else np.ones_like(s0)
+    return {"r": (ops.sin(s0), ops.cos(s0)), "z": (1.0 - ops.cos(s0), ops.sin(s0)), "psi": (s0, one)}
 
 
 def check_capillary_ratio(rho: float) -> float:
@@ -53,23 +90,22 @@ class ReferenceSector:
     @property
     def cos_rim(self) -> float:
         """sqrt(1 - rho^2) = -cos(L0)."""
-        return float(np.sqrt(1.0 - self.rho ** 2))
+        return float(reference_cos_rim(self.rho))
 
     @property
     def length(self) -> float:
         """Undeformed meridian length L0 = pi - arcsin(rho)."""
-        return float(np.pi - np.arcsin(self.rho))
+        return float(reference_length(self.rho))
 
     @property
     def area(self) -> float:
         """A0 = 2 pi (1 + sqrt(1 - rho^2))."""
-        return float(2.0 * np.pi * (1.0 + self.cos_rim))
+        return float(reference_area(self.rho))
 
     @property
     def volume(self) -> float:
         """V0 = pi (2 + 3c - c^3) / 3 with c = sqrt(1 - rho^2)."""
-        c = self.cos_rim
-        return float(np.pi * (2.0 + 3.0 * c - c ** 3) / 3.0)
+        return float(reference_volume(self.rho))
 
     @property
     def hemisphere_area_stretch(self) -> float:

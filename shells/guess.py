@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .analytic import sector_radius
-from .equations import GibbsShapeModel, reference_states_numpy
+from .geometry import reference_length, reference_shape
 
 __all__ = ["sector_guess", "sector_shape"]
 
@@ -24,10 +24,19 @@ def sector_shape(rho: float, area_stretch: float, length: float):
     return radius, radius * psi_rim / length, psi_rim
 
 
+def _pack(bvp, states: dict, end: dict, algebraic: dict, globals_: dict) -> np.ndarray:
+    """The unknown vector from arrays by name (states (N, d + 1), algebraic (N, d))."""
+    lay, m = bvp.layout, bvp.model
+    z = np.stack([states[name] for name in m.states], axis=1)
+    y = (np.stack([algebraic[name] for name in m.algebraic], axis=1) if m.algebraic
+         else np.zeros((lay.intervals, 0, lay.degree)))
+    return lay.pack(z, y, np.array([end[name] for name in m.states]), [globals_[name] for name in m.globals])
+
+
 def sector_guess(bvp, law, rho: float, nodes: np.ndarray, area_stretch: float) -> np.ndarray:
     """Unknown vector of ``bvp`` for the spherical sector of area stretch ``area_stretch``."""
-    lay, sch = bvp.layout, bvp.scheme
-    length = np.pi - np.arcsin(rho)
+    sch = bvp.scheme
+    length = float(reference_length(rho))
     radius, lambda_s, psi_rim = sector_shape(rho, area_stretch, length)
     h = np.diff(nodes)
     t_nodes = nodes[:-1, None] + h[:, None] * sch.nodes[None, :]  # (N, d + 1)
@@ -37,27 +46,23 @@ def sector_guess(bvp, law, rho: float, nodes: np.ndarray, area_stretch: float) -
     z = radius * (1.0 - np.cos(psi))
     end_psi = lambda_s * length / radius
     # the unknowns are deviations from the reference sector
-    ref = reference_states_numpy(s0, 3)
-    r, z, psi = r - ref[0], z - ref[1], psi - ref[2]
-    end = [0.0, radius * (1.0 - np.cos(end_psi)) - (1.0 - np.cos(length)), end_psi - length]
-    if isinstance(bvp.model, GibbsShapeModel):
+    ref = reference_shape(s0)
+    states = {"r": r - ref["r"][0], "z": z - ref["z"][0], "psi": psi - ref["psi"][0]}
+    end = {"r": 0.0, "z": radius * (1.0 - np.cos(end_psi)) - (1.0 - np.cos(length)), "psi": end_psi - length}
+    if not law.local:  # a uniform tension: the exact sector
         tension = 1.0 + law.alpha * np.log(area_stretch)
-        states = np.stack([r, z, psi], axis=1)
-        g = [tension / radius, tension, lambda_s]
-        return lay.pack(states, np.zeros((lay.intervals, 0, lay.degree)), end, g)
+        return _pack(bvp, states, end, {}, {"pressure": tension / radius, "tension": tension, "lambda_s": lambda_s})
     # local law: tensions from the law at the guessed stretches (lambda_phi -> lambda_s at the apex)
     with np.errstate(invalid="ignore", divide="ignore"):
-        lambda_phi = np.where(s0 > 0, (r + ref[0]) / np.sin(s0), lambda_s)
+        lambda_phi = np.where(s0 > 0, (states["r"] + ref["r"][0]) / np.sin(s0), lambda_s)
     ls = np.full_like(r, lambda_s)
-    sigma_s, _ = law.stresses(ls, lambda_phi)
-    states = np.stack([r, z, psi, sigma_s], axis=1)
-    sigma_end = law.stresses(np.array(lambda_s), np.array(1.0))[0]
-    end.append(float(sigma_end))
+    states["sigma_s"], _ = law.stresses(ls, lambda_phi)
+    end["sigma_s"] = float(law.stresses(np.array(lambda_s), np.array(1.0))[0])
     stage_ls = ls[:, 1:]
-    algebraic = [stage_ls]
+    algebraic = {"lambda_s": stage_ls}
     if law.n_aux:
-        algebraic += list(law.aux_values(stage_ls, lambda_phi[:, 1:]))
-    y = np.stack(algebraic, axis=1)
-    sigma_apex = law.sphere_tension(lambda_s)
-    pressure = float(sigma_apex / radius)
-    return lay.pack(states, y, np.array(end), [pressure])
+        from .model import aux_names
+
+        algebraic.update(zip(aux_names(law), law.aux_values(stage_ls, lambda_phi[:, 1:])))
+    pressure = float(law.sphere_tension(lambda_s) / radius)
+    return _pack(bvp, states, end, algebraic, {"pressure": pressure})

@@ -1,8 +1,8 @@
-"""Meshes on the normalised undeformed arclength t = s0 / L0 in [0, 1] and the discretisation settings.
+"""Droploon meshes on t = s0 / L0 in [0, 1] (0: apex, 1: rim) and the discretisation settings.
 
-A mesh is an increasing array of N + 1 nodes from 0 (apex) to 1 (rim).  Its node positions
-are *numeric inputs* of the compiled CasADi functions, so a mesh with the same number of
-intervals can be moved (graded, adapted) without rebuilding anything.
+Generic mesh tools (uniform meshes, equidistribution) live in :mod:`continuation.collocation.mesh`;
+this module adds what the physics asks for: a grading towards the anisotropy boundary layer at
+the rim and a cluster at the apex.
 """
 from __future__ import annotations
 
@@ -12,14 +12,10 @@ from typing import Union
 
 import numpy as np
 
-from .scheme import SCHEMES
+from continuation.collocation.mesh import check_mesh, equidistribute, uniform_mesh
+from continuation.collocation.scheme import SCHEMES
 
 __all__ = ["Discretisation", "uniform_mesh", "graded_mesh", "equidistribute", "rim_layer_width"]
-
-
-def uniform_mesh(intervals: int) -> np.ndarray:
-    """N + 1 equally spaced nodes on [0, 1]."""
-    return np.linspace(0.0, 1.0, int(intervals) + 1)
 
 
 def rim_layer_width(rho: float, length: float) -> float:
@@ -29,30 +25,6 @@ def rim_layer_width(rho: float, length: float) -> float:
     fine over a few s0*.  Returned as a fraction of L0.
     """
     return min(0.5, 0.5 * rho / length)
-
-
-def equidistribute(density, intervals: int, samples: int = 4001) -> np.ndarray:
-    """Nodes that equidistribute a positive ``density(t)`` on [0, 1] (N + 1 nodes).
-
-    Parameters
-    ----------
-    density : callable or (t, values) tuple
-        Mesh density; the interval lengths are inversely proportional to it.
-    intervals : int
-        Number of intervals N.
-    """
-    if callable(density):
-        t = np.linspace(0.0, 1.0, samples)
-        m = np.asarray(density(t), dtype=float)
-    else:
-        t, m = (np.asarray(a, dtype=float) for a in density)
-    if np.any(~np.isfinite(m)) or np.any(m <= 0):
-        raise ValueError("mesh density must be finite and positive")
-    cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (m[1:] + m[:-1]) * np.diff(t))])
-    targets = np.linspace(0.0, cumulative[-1], int(intervals) + 1)
-    nodes = np.interp(targets, cumulative, t)
-    nodes[0], nodes[-1] = 0.0, 1.0
-    return nodes
 
 
 def apex_density(t, fraction: float = 0.25, width: float = 0.005):
@@ -118,12 +90,7 @@ class Discretisation:
         if self.scheme not in SCHEMES:
             raise ValueError(f"scheme must be one of {SCHEMES}, got {self.scheme!r}")
         if not isinstance(self.mesh, str):
-            nodes = np.asarray(self.mesh, dtype=float)
-            if nodes.shape != (self.intervals + 1,):
-                raise ValueError(f"mesh must have intervals + 1 = {self.intervals + 1} nodes, got shape {nodes.shape}")
-            if abs(nodes[0]) > 1e-14 or abs(nodes[-1] - 1.0) > 1e-14 or np.any(np.diff(nodes) <= 0):
-                raise ValueError("mesh nodes must increase strictly from 0 to 1")
-            object.__setattr__(self, "mesh", nodes)
+            object.__setattr__(self, "mesh", check_mesh(self.mesh, self.intervals))
         elif self.mesh not in ("graded", "uniform"):
             raise ValueError(f"mesh must be 'graded', 'uniform' or an array of nodes, got {self.mesh!r}")
 

@@ -4,8 +4,10 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from continuation.collocation import evaluate_algebraic, evaluate_states
+
 from .algebraic import invert_meridional_stretch
-from .equations import GibbsShapeModel, reference_states_numpy
+from .geometry import reference_shape
 
 __all__ = ["profile_dataset", "stage_integration_matrix", "profile_arrays"]
 
@@ -55,11 +57,10 @@ def _apex_stretch(discretised, w) -> float:
     """
     from scipy.optimize import brentq
 
-    from .interpolate import evaluate_algebraic
-
     law = discretised.scene.model
-    extrapolated = float(evaluate_algebraic(discretised, w, np.array([0.0]))[0, 0])
-    tension = float(discretised.bvp.layout.states(w)[0][0, 3, 0])
+    m = discretised.bvp.model
+    extrapolated = float(evaluate_algebraic(discretised, w, np.array([0.0]))[m.algebraic_index("lambda_s"), 0])
+    tension = float(discretised.bvp.layout.states(w)[0][0, m.state_index("sigma_s"), 0])
     f = lambda lam: float(law.sphere_tension(lam)) - tension
     lo, hi = 0.5 * extrapolated, 2.0 * extrapolated
     if f(lo) < 0 < f(hi):
@@ -69,40 +70,51 @@ def _apex_stretch(discretised, w) -> float:
     return extrapolated
 
 
+def full_states(discretised, w: np.ndarray, s0_stage: np.ndarray) -> tuple:
+    """States by name (deviations plus the reference sector) at the stages (N, d), the apex and the rim."""
+    lay, m = discretised.bvp.layout, discretised.bvp.model
+    length = discretised.scene.reference.length
+    z, end = lay.states(w)
+    ref_stage, ref_rim = reference_shape(s0_stage), reference_shape(np.array(length))
+    stage, apex, rim = {}, {}, {}
+    for i, name in enumerate(m.states):
+        stage[name] = z[:, i, 1:] + (ref_stage[name][0] if name in ref_stage else 0.0)
+        rim[name] = end[i] + (ref_rim[name][0] if name in ref_rim else 0.0)
+        apex[name] = z[0, i, 0]  # the reference vanishes at the apex (r = z = psi = 0)
+    return stage, apex, rim
+
+
 def profile_arrays(sol) -> dict:
     """Profile values at the apex, the collocation points and the rim (NumPy arrays)."""
     disc = sol.discretised
     lay, sch, model = disc.bvp.layout, disc.bvp.scheme, disc.bvp.model
     law, ref = sol.scene.model, sol.scene.reference
     length = ref.length
-    z, end = lay.states(sol.w)
     y = lay.algebraic(sol.w)
-    g = lay.globals(sol.w)
     h = np.diff(disc.nodes)
     s0_stage = length * (disc.nodes[:-1, None] + h[:, None] * sch.tau[None, :])
-    stage = z[:, :, 1:].copy()  # (N, n_x, d), deviations from the reference for r, z, psi
-    stage[:, :3, :] += np.transpose(reference_states_numpy(s0_stage, 3), (1, 0, 2))
-    end = end.copy()
-    end[:3] += reference_states_numpy(np.array(length), 3)
-    if isinstance(model, GibbsShapeModel):
-        ls_stage = np.full(s0_stage.shape, g[2])
-        sig_stage = np.full(s0_stage.shape, g[1])
-        ls_apex = ls_rim = g[2]
-        sig_apex = sig_rim = g[1]
+    stage, apex, end = full_states(disc, sol.w, s0_stage)
+    uniform = not law.local
+    if uniform:
+        ls_apex = ls_rim = lay.glob(sol.w, "lambda_s")
+        tension = lay.glob(sol.w, "tension")
+        ls_stage = np.full(s0_stage.shape, ls_apex)
+        sig_stage = np.full(s0_stage.shape, tension)
+        sig_apex = sig_rim = tension
     else:
-        ls_stage = y[:, 0, :]
-        sig_stage = stage[:, 3, :]
-        sig_apex, sig_rim = z[0, 3, 0], end[3]
+        ls_stage = y[:, model.algebraic_index("lambda_s"), :]
+        sig_stage = stage["sigma_s"]
+        sig_apex, sig_rim = apex["sigma_s"], end["sigma_s"]
         ls_apex = _apex_stretch(disc, sol.w)
         ls_rim = float(invert_meridional_stretch(law, np.array([sig_rim]), np.array([1.0]))[0])
     s0 = np.concatenate([[0.0], s0_stage.ravel(), [length]])
-    r = np.concatenate([[0.0], stage[:, 0, :].ravel(), [end[0]]])
+    r = np.concatenate([[0.0], stage["r"].ravel(), [end["r"]]])
     lambda_s = np.concatenate([[ls_apex], ls_stage.ravel(), [ls_rim]])
     with np.errstate(invalid="ignore", divide="ignore"):
         lambda_phi = np.where(s0 > 0, r / np.sin(s0), ls_apex)
-    lambda_phi[-1] = end[0] / ref.rho
-    if isinstance(model, GibbsShapeModel):
-        sigma_s = sigma_phi = np.full_like(s0, g[1])
+    lambda_phi[-1] = end["r"] / ref.rho
+    if uniform:
+        sigma_s = sigma_phi = np.full_like(s0, sig_apex)
     else:
         sigma_s = np.concatenate([[sig_apex], sig_stage.ravel(), [sig_rim]])
         sigma_phi = law.stresses(lambda_s, lambda_phi)[1]
@@ -115,8 +127,8 @@ def profile_arrays(sol) -> dict:
     return {
         "s0": s0,
         "r": r,
-        "z": np.concatenate([[0.0], stage[:, 1, :].ravel(), [end[1]]]),
-        "psi": np.concatenate([[0.0], stage[:, 2, :].ravel(), [end[2]]]),
+        "z": np.concatenate([[0.0], stage["z"].ravel(), [end["z"]]]),
+        "psi": np.concatenate([[0.0], stage["psi"].ravel(), [end["psi"]]]),
         "lambda_s": lambda_s,
         "lambda_phi": lambda_phi,
         "sigma_s": sigma_s,
@@ -153,31 +165,26 @@ def profile_on_grid(discretised, w: np.ndarray, t: np.ndarray) -> dict:
     States come from the collocation polynomials; lambda_s is obtained by inverting the law
     pointwise (isotropic at the apex t = 0); for Gibbs the uniform gauge stretch is used.
     """
-    from .interpolate import evaluate_states
-
     law, ref = discretised.scene.model, discretised.scene.reference
-    model = discretised.bvp.model
-    g = discretised.bvp.layout.globals(w)
+    model, lay = discretised.bvp.model, discretised.bvp.layout
     s0 = ref.length * np.asarray(t, dtype=float)
     x = evaluate_states(discretised, w, t)
-    x[:3] += reference_states_numpy(s0, 3)
-    r, z, psi = x[0], x[1], x[2]
+    shape = reference_shape(s0)
+    r, z, psi = (x[model.state_index(name)] + shape[name][0] for name in ("r", "z", "psi"))
     apex = s0 == 0.0
     with np.errstate(invalid="ignore", divide="ignore"):
         lambda_phi = r / np.sin(s0)
-    if isinstance(model, GibbsShapeModel):
-        lambda_s = np.full_like(s0, g[2])
-        lambda_phi[apex] = g[2]
-        sigma_s = sigma_phi = np.full_like(s0, g[1])
+    if not law.local:
+        lambda_s = np.full_like(s0, lay.glob(w, "lambda_s"))
+        lambda_phi[apex] = lay.glob(w, "lambda_s")
+        sigma_s = sigma_phi = np.full_like(s0, lay.glob(w, "tension"))
     else:
-        sigma_s = x[3]
+        sigma_s = x[model.state_index("sigma_s")]
         lambda_s = np.empty_like(s0)
         if np.any(apex):
             lambda_s[apex] = _apex_stretch(discretised, w)
             lambda_phi[apex] = lambda_s[apex]
-        from .interpolate import evaluate_algebraic
-
-        interpolated = evaluate_algebraic(discretised, w, np.asarray(t)[~apex])[0]
+        interpolated = evaluate_algebraic(discretised, w, np.asarray(t)[~apex])[model.algebraic_index("lambda_s")]
         try:  # the law inverted for the state sigma_s, from the interpolated algebraic unknowns
             lambda_s[~apex] = invert_meridional_stretch(law, sigma_s[~apex], lambda_phi[~apex], initial=np.clip(interpolated, 1e-3, None))
         except ArithmeticError:  # e.g. a linear law pushed to lambda_s <= 0: keep the interpolation

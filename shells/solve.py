@@ -13,12 +13,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from continuation.collocation import factorize_jacobian, newton
+
 from .analytic import sector_radius
-from .collocation import compiled_bvp
-from .guess import sector_guess
-from .linsolve import condensed_solver
+from .collocation import Discretised
 from .mesh import Discretisation
-from .newton import SparseEvaluator, _factor, newton
 from .scene import Scene
 
 __all__ = ["solve", "solve_all", "Solution", "ConvergenceError", "DEFAULT_DISCRETISATION", "Discretised"]
@@ -38,71 +37,21 @@ def _sensitivity(discretised, w, theta, factorization, pressure_only: bool = Fal
     """
     if isinstance(factorization, Exception):
         raise factorization
+    bvp = discretised.bvp
     rhs = np.zeros(len(w))
-    rhs[_control_row(discretised)] = 1.0  # -dF/dtarget
+    rhs[bvp.equation_row(0)] = 1.0  # -dF/dtarget (the control is the first equation of the globals)
     dw = factorization.solve(rhs)
-    pressure = float(dw[len(w) - discretised.bvp.layout.n_g])
+    pressure = float(dw[bvp.layout.global_position("pressure")])
     if pressure_only:
         return {"pressure": pressure}
-    gradient = np.asarray(discretised.bvp.outputs_jacobian(w, theta).full())
-    out = dict(zip(("area_stretch", "volume_stretch", "pressure", "apex_stress"), gradient @ dw))
+    gradient = np.asarray(bvp.outputs_jacobian(w, theta).full())
+    out = dict(zip(bvp.observable_names, (float(v) for v in gradient @ dw)))
     out["pressure"] = pressure
     return out
 
 
-def _control_row(discretised) -> int:
-    """Index of the control equation in the residual (after the rim condition)."""
-    return discretised.bvp.size - discretised.bvp.model.n_global_residuals - 1
-
-
 class ConvergenceError(RuntimeError):
     """The nonlinear solve did not converge; the message names the problem and the settings."""
-
-
-@dataclass
-class Discretised:
-    """A scene bound to a discretisation: the compiled BVP, its mesh and an evaluator."""
-
-    scene: Scene
-    discretisation: Discretisation
-    nodes: np.ndarray = field(default=None)
-
-    def __post_init__(self):
-        ref = self.scene.reference
-        if self.nodes is None:
-            self.nodes = self.discretisation.nodes(ref.rho, ref.length)
-        d = self.discretisation
-        self.bvp = compiled_bvp(self.scene.model, d.intervals, d.degree, d.scheme)
-        # one evaluator per compiled BVP (it returns copies, so sharing it is safe in one thread)
-        if getattr(self.bvp, "_evaluator", None) is None:
-            self.bvp._evaluator = SparseEvaluator(self.bvp.residual_jacobian, self.bvp.jacobian_pattern, self.bvp.size, self.bvp.theta_size)
-        self.evaluate = self.bvp._evaluator
-        #: static condensation of the Jacobian (built once per compiled BVP; None: SuperLU)
-        self.linear_solver = condensed_solver(self.bvp)
-
-    def theta(self, control: str, target: float) -> np.ndarray:
-        return self.bvp.theta(self.nodes, self.scene.model.parameter_vector(), self.scene.capillary_ratio, control, target)
-
-    def guess(self, area_stretch: float) -> np.ndarray:
-        return sector_guess(self.bvp, self.scene.model, self.scene.capillary_ratio, self.nodes, area_stretch)
-
-    def outputs(self, w: np.ndarray, theta: np.ndarray) -> dict:
-        values = np.asarray(self.bvp.outputs(w, theta), dtype=float).ravel()
-        from .collocation import OUTPUT_NAMES
-
-        return dict(zip(OUTPUT_NAMES, values))
-
-    def refined(self) -> "Discretised":
-        """The same scene with every mesh interval split in two."""
-        mid = 0.5 * (self.nodes[1:] + self.nodes[:-1])
-        nodes = np.sort(np.concatenate([self.nodes, mid]))
-        return Discretised(self.scene, self.discretisation.with_mesh(nodes), nodes)
-
-    def prolongate(self, w: np.ndarray, fine: "Discretised") -> np.ndarray:
-        """Evaluate the collocation polynomials of ``w`` at the unknowns of another mesh."""
-        from .interpolate import prolongate
-
-        return prolongate(self, w, fine)
 
 
 @dataclass
@@ -200,7 +149,7 @@ class Solution:
         """
         disc = self.discretised
         _, jac = disc.evaluate(self.w, self.theta)
-        return _sensitivity(disc, self.w, self.theta, _factor(jac, disc.linear_solver))
+        return _sensitivity(disc, self.w, self.theta, factorize_jacobian(jac, disc.linear_solver))
 
     def summary(self) -> str:
         return (
@@ -455,7 +404,7 @@ def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: fl
     theta_fine = fine.theta("area_stretch", area_stretch)
     names = ("pressure", "volume_stretch", "apex_stress")
     f0, jac = fine.evaluate(w0, theta_fine)
-    lu = _factor(jac, fine.linear_solver)
+    lu = factorize_jacobian(jac, fine.linear_solver)
     fine_outputs, slopes = None, None
     if not isinstance(lu, Exception):
         w1 = w0 + lu.solve(-f0)
@@ -470,7 +419,7 @@ def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: fl
     if slopes is None:
         try:
             _, jac_coarse = discretised.evaluate(w, theta)
-            slopes = _sensitivity(discretised, w, theta, _factor(jac_coarse, discretised.linear_solver))
+            slopes = _sensitivity(discretised, w, theta, factorize_jacobian(jac_coarse, discretised.linear_solver))
         except Exception:  # singular: no slope, no estimate
             return {name: float("nan") for name in names + ("slope", "area_stretch", "curve")}
     slope = float(slopes["pressure"])
@@ -479,7 +428,7 @@ def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: fl
     else:
         if "volume_stretch" not in slopes:
             _, jac_coarse = discretised.evaluate(w, theta)
-            slopes = _sensitivity(discretised, w, theta, _factor(jac_coarse, discretised.linear_solver))
+            slopes = _sensitivity(discretised, w, theta, factorize_jacobian(jac_coarse, discretised.linear_solver))
         fine_sol = solve_discretised(fine, "pressure", coarse["pressure"], w0, tol=1e-12, max_iter=20)
         if not fine_sol.converged:
             return {name: float("nan") for name in names + ("slope", "area_stretch", "curve")}

@@ -13,12 +13,12 @@ import pytest
 import scipy.sparse as sparse
 import scipy.sparse.linalg as sparse_linalg
 
+import continuation.collocation.condensation as linsolve
 import shells
-import shells.linsolve as linsolve
 from continuation import ContinuationOptions, Problem, continuation
+from continuation.collocation.condensation import CondensedFactorization, CondensedSolver, SuperLUFactorization, condensed_solver
 from continuation.linalg import SingularMatrixError
 from shells.branch import DroploonProblems
-from shells.linsolve import CondensedFactorization, CondensedSolver, SuperLUFactorization, condensed_solver
 from shells.solve import Discretised
 
 LAWS = {
@@ -240,7 +240,7 @@ def test_pattern_outside_the_interval_structure_is_rejected(jacobians):
     bad = sparse.csc_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n))
     bad.sort_indices()
     with pytest.raises(ValueError, match="interval structure"):
-        CondensedSolver(disc.bvp.layout, (bad.indices, bad.indptr))
+        CondensedSolver(disc.bvp.layout, (bad.indices, bad.indptr), left_rows=3)
 
 
 def test_engine_uses_the_solver_and_finds_the_same_fold():
@@ -285,7 +285,7 @@ def test_shells_solve_uses_the_condensed_solver():
     sol = shells.solve(scene, area_stretch=2.0)
     assert isinstance(sol.discretised.linear_solver, CondensedSolver)
     assert sol.discretised.linear_solver is condensed_solver(sol.discretised.bvp)  # cached per BVP
-    from shells.newton import newton
+    from continuation.collocation import newton
 
     superlu = newton(sol.discretised.evaluate, sol.discretised.guess(2.0), sol.theta, tol=1e-11, max_iter=40)
     assert superlu.converged and sol.converged

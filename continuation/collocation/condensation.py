@@ -1,6 +1,6 @@
 """Static condensation of the collocation Jacobian (the linear algebra of COLSYS / AUTO).
 
-The unknowns of the collocation BVP (:mod:`shells.collocation`) are ordered interval by
+The unknowns of the collocation BVP (:mod:`continuation.collocation.compiled`) are ordered interval by
 interval, ``w = [blocks (N x B), x_end (n_x), g (n_g)]`` with block i = [Z_i (n_x states at
 the d + 1 nodes, node-major), Y_i (n_y algebraics at the d stages)].  The collocation and
 algebraic rows of interval i (m = (n_x + n_y) d of them) involve only the states of block i
@@ -11,7 +11,7 @@ q_i = (Z_i at tau_1..tau_d, Y_i):
 
 (s_i: the states at tau = 0 of interval i, beta: border unknowns).  What remains is the
 *reduced system* in (s_0..s_{N-1}, x_end, g, beta): the continuity rows (block bidiagonal)
-and a few dense rows (apex, rim, control, global residuals, border rows) - the Schur
+and a few dense rows (boundary conditions, equations of the globals, border rows) - the Schur
 complement S = D - C A^-1 B of the block diagonal A = diag(A_i).  It is factorised densely
 with LAPACK (``getrf``) up to :data:`DENSE_LIMIT` unknowns and with SuperLU beyond.  Border
 columns / rows (the continuation engine's bordered matrices) become extra reduced unknowns
@@ -44,9 +44,9 @@ import scipy.linalg.lapack as lapack
 import scipy.sparse as sparse
 import scipy.sparse.linalg as sparse_linalg
 
-from continuation.linalg import BorderedAssembler, SingularMatrixError, lu_determinant_sign, permutation_parity
-from continuation.linalg import factorize as superlu_factorize
-from continuation.linalg import solve as superlu_solve
+from ..linalg import BorderedAssembler, SingularMatrixError, lu_determinant_sign, permutation_parity
+from ..linalg import factorize as superlu_factorize
+from ..linalg import solve as superlu_solve
 
 __all__ = ["CondensedSolver", "CondensedFactorization", "SuperLUFactorization", "condensed_solver",
            "DENSE_LIMIT", "SingularMatrixError"]
@@ -59,20 +59,21 @@ DENSE_LIMIT = 200
 #: make the first block badly row-scaled (condition numbers up to ~1e10 for N = 160, which
 #: partial pivoting handles as well as SuperLU does on the full matrix)
 BLOCK_CONDITION_LIMIT = 1e14
-#: number of apex conditions (rows before the first interval), see shells.collocation
-APEX_ROWS = 3
 
 
 class _Structure:
-    """k-independent bookkeeping: where every nonzero of J goes (validated against the layout)."""
+    """k-independent bookkeeping: where every nonzero of J goes (validated against the layout).
 
-    def __init__(self, layout, pattern, apex_rows: int = APEX_ROWS):
+    ``left_rows``: the number of rows before the first interval (the left boundary conditions).
+    """
+
+    def __init__(self, layout, pattern, left_rows: int):
         rows, colind = (np.asarray(a, dtype=np.int64) for a in pattern)
         N, n_x, n_y, n_g, d = layout.intervals, layout.n_x, layout.n_y, layout.n_g, layout.degree
         n, B = layout.size, layout.block
         m = (n_x + n_y) * d
         R = m + n_x  # residual rows per interval
-        top = int(apex_rows)
+        top = int(left_rows)
         bottom = n - top - N * R
         if colind.shape != (n + 1,) or bottom < 0:
             raise ValueError("Jacobian pattern does not match the layout")
@@ -80,7 +81,7 @@ class _Structure:
         self.top, self.bottom = top, bottom
         cols = np.repeat(np.arange(n), np.diff(colind))
 
-        # ---- rows: kind 0 local (colloc + algebraic), 1 continuity, 2 other (apex, rim, ...)
+        # ---- rows: kind 0 local (colloc + algebraic), 1 continuity, 2 other (boundary, equations)
         row_kind = np.full(n, 2)
         row_interval = np.full(n, -1)
         row_offset = np.zeros(n, dtype=np.int64)
@@ -91,7 +92,7 @@ class _Structure:
         self.local_rows = top + (np.arange(N)[:, None] * R + np.arange(m)[None, :])  # (N, m)
         cont_rows = top + (np.arange(N)[:, None] * R + m + np.arange(n_x)[None, :])  # (N, n_x)
         other_rows = np.concatenate([np.arange(top), np.arange(top + N * R, n)])
-        #: original rows of the reduced system, in reduced order (apex, continuity, rim, ...)
+        #: original rows of the reduced system, in reduced order (left, continuity, right, equations)
         self.red_rows = np.concatenate([np.arange(top), cont_rows.ravel(), np.arange(top + N * R, n)])
         self.n_r0 = self.red_rows.size
         red_row_of = np.full(n, -1)
@@ -472,11 +473,13 @@ class CondensedSolver:
 
     Parameters
     ----------
-    layout : shells.collocation.Layout
+    layout : continuation.collocation.Layout
         Index bookkeeping of the unknowns.
     pattern : (rows, colind)
         CSC pattern of J (``CompiledBVP.jacobian_pattern``); the values passed to
         :meth:`factorize` are the nonzeros in this order.
+    left_rows : int
+        Number of residual rows before the first interval (``CompiledBVP.rows["left"]``).
     dense_limit : int
         Largest reduced system factorised densely (LAPACK); larger ones use SuperLU.
     permc_spec : str
@@ -494,10 +497,9 @@ class CondensedSolver:
     ``solver(jacobian_values, border_columns, border_rows, corner)``.
     """
 
-    def __init__(self, layout, pattern, *, dense_limit: int = DENSE_LIMIT, permc_spec: str = "NATURAL",
-                 apex_rows: int = APEX_ROWS):
+    def __init__(self, layout, pattern, *, left_rows: int, dense_limit: int = DENSE_LIMIT, permc_spec: str = "NATURAL"):
         self.layout = layout
-        self.structure = _Structure(layout, pattern, apex_rows)
+        self.structure = _Structure(layout, pattern, left_rows)
         self.n = layout.size
         self.dense_limit = int(dense_limit)
         self.permc_spec = permc_spec
@@ -506,8 +508,8 @@ class CondensedSolver:
 
     @classmethod
     def from_bvp(cls, bvp, **kwargs) -> "CondensedSolver":
-        """Solver for the Jacobian pattern of a :class:`shells.collocation.CompiledBVP`."""
-        return cls(bvp.layout, bvp.jacobian_pattern, **kwargs)
+        """Solver for the Jacobian pattern of a :class:`continuation.collocation.CompiledBVP`."""
+        return cls(bvp.layout, bvp.jacobian_pattern, left_rows=bvp.rows["left"].stop, **kwargs)
 
     def matches(self, pattern) -> bool:
         """True when ``pattern`` (rows, colind) is the pattern this solver was built for."""
@@ -619,16 +621,5 @@ class CondensedSolver:
 
 
 def condensed_solver(bvp) -> Optional[CondensedSolver]:
-    """The :class:`CondensedSolver` of a compiled BVP, built once and cached on it.
-
-    Returns None if the Jacobian pattern does not have the interval structure (the callers
-    then use SuperLU).
-    """
-    solver = getattr(bvp, "_condensed_solver", False)
-    if solver is False:
-        try:
-            solver = CondensedSolver.from_bvp(bvp)
-        except ValueError:
-            solver = None
-        bvp._condensed_solver = solver
-    return solver
+    """The :class:`CondensedSolver` of a compiled BVP (built once by the BVP; None: use SuperLU)."""
+    return bvp.condensed_solver

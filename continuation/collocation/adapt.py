@@ -4,7 +4,10 @@ On each interval the collocation polynomial of degree d has a constant d-th deri
 jumps of that derivative between neighbouring intervals estimate the (d+1)-th derivative
 theta_i, and the local error of the stage values is ~ h_i^(d+1) theta_i.  A mesh with the same
 number of intervals equidistributes the monitor M = theta^(1/(d+1)); the number of intervals is
-then chosen from the a posteriori error estimate of the pressure.
+then chosen by the caller (e.g. from an a posteriori error estimate).
+
+The functions take a *discretised* object: anything with ``bvp`` (a
+:class:`~continuation.collocation.CompiledBVP`) and ``nodes`` (its mesh).
 """
 from __future__ import annotations
 
@@ -12,9 +15,9 @@ from math import factorial
 
 import numpy as np
 
-from .mesh import apex_density, equidistribute
+from .mesh import equidistribute
 
-__all__ = ["derivative_jumps", "monitor_density", "adapted_nodes", "adapt"]
+__all__ = ["derivative_jumps", "monitor_density", "adapted_nodes"]
 
 
 def _leading_weights(nodes: np.ndarray) -> np.ndarray:
@@ -41,11 +44,12 @@ def derivative_jumps(discretised, w: np.ndarray) -> np.ndarray:
     return np.max(theta, axis=1)
 
 
-def monitor_density(discretised, w: np.ndarray, floor_fraction: float = 0.05) -> tuple:
+def monitor_density(discretised, w: np.ndarray, floor_fraction: float = 0.05, extra_density=None) -> tuple:
     """Piecewise-constant equidistribution density (t, M) on the current mesh.
 
     ``floor_fraction`` keeps a uniform background (a fraction of the mean density) so that
-    smooth regions are not starved of intervals.
+    smooth regions are not starved of intervals.  ``extra_density(t)``, if given, is added
+    with the weight of the mean density (e.g. a cluster at a regular singular point).
     """
     d = discretised.bvp.scheme.degree
     theta = derivative_jumps(discretised, w)
@@ -53,10 +57,9 @@ def monitor_density(discretised, w: np.ndarray, floor_fraction: float = 0.05) ->
     h = np.diff(discretised.nodes)
     mean = float(np.sum(density * h))
     density = density + floor_fraction * max(mean, 1e-12)
-    # the apex is a regular singular point with order reduction of the node values: keep a
-    # small geometric cluster there (its weight follows the mean density)
-    mid = 0.5 * (discretised.nodes[1:] + discretised.nodes[:-1])
-    density = density + max(mean, 1e-12) * apex_density(mid)
+    if extra_density is not None:
+        mid = 0.5 * (discretised.nodes[1:] + discretised.nodes[:-1])
+        density = density + max(mean, 1e-12) * extra_density(mid)
     # smooth: limit the ratio of neighbouring densities (avoids abrupt interval-size jumps)
     for _ in range(2):
         density = np.maximum(density, 0.5 * np.concatenate([density[1:], [0]]))
@@ -67,16 +70,7 @@ def monitor_density(discretised, w: np.ndarray, floor_fraction: float = 0.05) ->
     return t, m
 
 
-def adapted_nodes(discretised, w: np.ndarray, intervals: int = None) -> np.ndarray:
+def adapted_nodes(discretised, w: np.ndarray, intervals: int = None, extra_density=None) -> np.ndarray:
     """Nodes that equidistribute the monitor of the solution ``w`` (same N unless ``intervals``)."""
-    t, m = monitor_density(discretised, w)
+    t, m = monitor_density(discretised, w, extra_density=extra_density)
     return equidistribute((t, m), intervals or discretised.bvp.intervals)
-
-
-def adapt(discretised, w: np.ndarray, intervals: int = None):
-    """A new Discretised on the adapted mesh and the solution interpolated onto it."""
-    from .solve import Discretised
-
-    nodes = adapted_nodes(discretised, w, intervals)
-    new = Discretised(discretised.scene, discretised.discretisation.with_mesh(nodes), nodes)
-    return new, discretised.prolongate(w, new)

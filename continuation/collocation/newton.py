@@ -1,7 +1,7 @@
-"""Damped Newton iteration on the sparse collocation system.
+"""Damped Newton iteration on a sparse (collocation) system F(w, theta) = 0.
 
 The residual and its sparse Jacobian come from one CasADi call; the Jacobian is factorised
-by static condensation (:class:`shells.linsolve.CondensedSolver`, when given) or by SuperLU
+by static condensation (:class:`continuation.collocation.condensation.CondensedSolver`, when given) or by SuperLU
 (``scipy.sparse.linalg.splu``) with its sparsity pattern fixed once per compiled BVP.  Damping follows the affine-invariant natural monotonicity test of Deuflhard (the
 simplified Newton correction with the old factorisation must shrink), as in scipy's
 ``solve_bvp``.
@@ -14,9 +14,9 @@ import numpy as np
 import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
-from continuation.linalg import SingularMatrixError
+from ..linalg import SingularMatrixError
 
-__all__ = ["NewtonResult", "SparseEvaluator", "newton"]
+__all__ = ["NewtonResult", "SparseEvaluator", "newton", "factorize_jacobian"]
 
 
 class SparseEvaluator:
@@ -53,6 +53,8 @@ class SparseEvaluator:
 
 @dataclass
 class NewtonResult:
+    """Outcome of :func:`newton`: the last iterate, whether it converged and why not."""
+
     w: np.ndarray
     converged: bool
     iterations: int
@@ -75,8 +77,12 @@ class _Solve:
             return np.full(np.shape(rhs), np.nan)
 
 
-def _factor(j, linear_solver=None):
-    """LU of the Jacobian (condensed when a solver is given), or the exception if singular."""
+def factorize_jacobian(j, linear_solver=None):
+    """LU of the Jacobian (condensed when a solver is given), or the exception if singular.
+
+    Returns an object with ``solve(rhs)`` (NaNs if that solve fails), or the
+    :class:`~continuation.linalg.SingularMatrixError` / ``RuntimeError`` raised.
+    """
     if linear_solver is not None:
         try:
             return _Solve(linear_solver(j.data))  # nonzeros in the CSC order of the pattern
@@ -105,7 +111,7 @@ def newton(evaluate, w0, theta, *, tol=1e-11, max_iter=30, min_damping=1.0 / 64,
         Typical magnitudes of the unknowns for the step norm (default: 1 + |w0|).
     linear_solver : callable, optional
         ``linear_solver(jacobian_values) -> factorisation`` with ``solve(rhs)``, e.g. a
-        :class:`shells.linsolve.CondensedSolver` of the compiled BVP (the values are the
+        :class:`~continuation.collocation.condensation.CondensedSolver` of the compiled BVP (the values are the
         nonzeros of J in the order of its fixed CSC pattern); default SuperLU.
 
     Returns
@@ -123,7 +129,7 @@ def newton(evaluate, w0, theta, *, tol=1e-11, max_iter=30, min_damping=1.0 / 64,
     previous_step = np.inf
     lu = None
     for it in range(1, max_iter + 1):
-        lu = _factor(j, linear_solver)
+        lu = factorize_jacobian(j, linear_solver)
         if isinstance(lu, Exception):
             return NewtonResult(w, False, it, float(np.max(np.abs(f))), step_norm, f"singular Jacobian ({lu})")
         dx = lu.solve(-f)

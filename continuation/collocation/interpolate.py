@@ -1,4 +1,8 @@
-"""Evaluation of collocation solutions between mesh points and transfer between meshes."""
+"""Evaluation of collocation solutions between mesh points and transfer between meshes.
+
+The functions take *discretised* objects: anything with ``bvp`` (a
+:class:`~continuation.collocation.CompiledBVP`) and ``nodes`` (its mesh on [0, 1]).
+"""
 from __future__ import annotations
 
 from functools import lru_cache

@@ -1,0 +1,344 @@
+"""Orthogonal collocation of a declared :class:`~continuation.collocation.model.BVPModel`.
+
+Unknowns ``w`` (ordered interval by interval so that the Jacobian is banded with a border):
+
+    for each interval i = 0..N-1:  Z_i = [x at tau = 0, x at tau_1..tau_d]  (n_x (d + 1))
+                                   Y_i = y at tau_1..tau_d                  (n_y d)
+    x at the right end                                                      (n_x)
+    globals g                                                               (n_g)
+
+The states are stored as deviations from the model's reference x_ref(s) (zero if it has
+none).  Residual rows, in blocks addressed by name (:attr:`CompiledBVP.rows`):
+
+    "left"       the left boundary conditions
+    "intervals"  per interval: collocation Z C - h L (f - f_ref) (n_x d), algebraic
+                 residuals (n_y d), continuity Z D - x_next (n_x)
+    "right"      the right boundary conditions
+    "equations"  the equations of the global unknowns
+
+All numbers enter through the parameter vector ``theta`` (:class:`ParameterLayout`): the
+mesh nodes on t in [0, 1] and the model's parameters.  The CasADi functions are built once
+per (model, N, degree, scheme): moving the mesh or changing a parameter costs no rebuild.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any, Dict, Mapping, Sequence, Tuple
+
+import casadi as ca
+import numpy as np
+
+from ..sparse_ad import sparse_jacobian
+from .model import BVPModel, EndView, StageView
+from .scheme import CollocationScheme
+from .scheme import scheme as get_scheme
+
+__all__ = ["CompiledBVP", "Layout", "ParameterLayout", "compiled_bvp"]
+
+
+class ParameterLayout:
+    """Named slices of a parameter vector: the one place that knows the order.
+
+    Parameters
+    ----------
+    fields : sequence of (name, size)
+    """
+
+    def __init__(self, fields: Sequence[Tuple[str, int]]):
+        self.fields = tuple((str(name), int(size)) for name, size in fields)
+        self.slices: Dict[str, slice] = {}
+        start = 0
+        for name, size in self.fields:
+            if name in self.slices:
+                raise ValueError(f"duplicate parameter field {name!r}")
+            self.slices[name] = slice(start, start + size)
+            start += size
+        self.size = start
+
+    @property
+    def names(self) -> Tuple[str, ...]:
+        return tuple(name for name, _ in self.fields)
+
+    def pack(self, values: Mapping[str, Any]) -> np.ndarray:
+        """The vector from a mapping name -> value(s); every field must be given."""
+        missing = [name for name in self.slices if name not in values]
+        if missing:
+            raise ValueError(f"missing parameter values {missing}")
+        out = np.empty(self.size)
+        for name, sl in self.slices.items():
+            value = np.asarray(values[name], dtype=float).ravel()
+            if value.size != sl.stop - sl.start:
+                raise ValueError(f"parameter {name!r} needs {sl.stop - sl.start} values, got {value.size}")
+            out[sl] = value
+        return out
+
+    def get(self, vector: np.ndarray, name: str) -> np.ndarray:
+        """The values of one field (a view)."""
+        return np.asarray(vector)[self.slices[name]]
+
+    def unpack(self, vector: np.ndarray) -> Dict[str, np.ndarray]:
+        return {name: self.get(vector, name) for name in self.slices}
+
+    def symbols(self, vector: Any) -> Dict[str, Any]:
+        """Named slices of a CasADi symbol of size :attr:`size`."""
+        return {name: vector[sl] for name, sl in self.slices.items()}
+
+
+@dataclass
+class Layout:
+    """Index bookkeeping of the unknown vector (NumPy views by name)."""
+
+    model: BVPModel
+    intervals: int
+    degree: int
+
+    @property
+    def n_x(self) -> int:
+        return len(self.model.states)
+
+    @property
+    def n_y(self) -> int:
+        return len(self.model.algebraic)
+
+    @property
+    def n_g(self) -> int:
+        return len(self.model.globals)
+
+    @property
+    def block(self) -> int:
+        return self.n_x * (self.degree + 1) + self.n_y * self.degree
+
+    @property
+    def size(self) -> int:
+        return self.intervals * self.block + self.n_x + self.n_g
+
+    def states(self, w: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """State unknowns at the interpolation nodes, shape (N, n_x, d + 1), and at the right end (n_x,)."""
+        blocks = w[: self.intervals * self.block].reshape(self.intervals, self.block)
+        z = blocks[:, : self.n_x * (self.degree + 1)].reshape(self.intervals, self.degree + 1, self.n_x)
+        end = w[self.intervals * self.block: self.intervals * self.block + self.n_x]
+        return np.transpose(z, (0, 2, 1)), end
+
+    def algebraic(self, w: np.ndarray) -> np.ndarray:
+        """Algebraic unknowns at the collocation points, shape (N, n_y, d)."""
+        blocks = w[: self.intervals * self.block].reshape(self.intervals, self.block)
+        y = blocks[:, self.n_x * (self.degree + 1):].reshape(self.intervals, self.degree, self.n_y)
+        return np.transpose(y, (0, 2, 1))
+
+    def globals(self, w: np.ndarray) -> np.ndarray:
+        return w[self.size - self.n_g:]
+
+    def glob(self, w: np.ndarray, name: str) -> float:
+        """One global unknown by name."""
+        return float(self.globals(w)[self.model.global_index(name)])
+
+    def global_position(self, name: str) -> int:
+        """Index of a global unknown in w."""
+        return self.size - self.n_g + self.model.global_index(name)
+
+    def pack(self, z: np.ndarray, y: np.ndarray, end: np.ndarray, g: np.ndarray) -> np.ndarray:
+        """Inverse of :meth:`states` / :meth:`algebraic` / :meth:`globals`."""
+        zz = np.transpose(z, (0, 2, 1)).reshape(self.intervals, -1)
+        yy = np.transpose(y, (0, 2, 1)).reshape(self.intervals, -1)
+        return np.concatenate([np.hstack([zz, yy]).ravel(), np.asarray(end, float), np.asarray(g, float)])
+
+
+def _reference_rows(model: BVPModel, s: Any, params: Any) -> Tuple[Any, Any]:
+    """x_ref(s) and dx_ref/ds as (n_x, m) CasADi matrices (zero rows for states without one)."""
+    reference = model.reference(s, params) if model.reference is not None else {}
+    unknown = set(reference) - set(model.states)
+    if unknown:
+        raise ValueError(f"{model.name}: reference for unknown states {sorted(unknown)}")
+    zeros = ca.DM.zeros(1, s.shape[1])
+    values = [reference[name][0] if name in reference else zeros for name in model.states]
+    derivatives = [reference[name][1] if name in reference else zeros for name in model.states]
+    return ca.vertcat(*values), ca.vertcat(*derivatives)
+
+
+class CompiledBVP:
+    """CasADi functions of the collocation discretisation of one model on N intervals.
+
+    Functions (all take ``w`` of size :attr:`size` and ``theta`` of :attr:`parameters`):
+
+    * ``residual(w, theta) -> F`` (size n)
+    * ``residual_jacobian(w, theta) -> (F, J)`` with J sparse n x n (pattern
+      :attr:`jacobian_pattern`)
+    * ``outputs(w, theta)`` -> the model's observables then diagnostics (:attr:`output_names`)
+    * ``outputs_jacobian(w, theta)`` -> d(observables)/dw (dense rows)
+    * ``parameter_jacobian(w, theta)`` -> dF/dtheta (built on first use)
+    """
+
+    def __init__(self, model: BVPModel, intervals: int, degree: int, kind: str):
+        self.model = model
+        self.scheme: CollocationScheme = get_scheme(degree, kind)
+        self.intervals = int(intervals)
+        if self.intervals < 1:
+            raise ValueError(f"intervals must be >= 1, got {intervals!r}")
+        self.layout = Layout(model, self.intervals, self.scheme.degree)
+        self.parameters = ParameterLayout([("mesh", self.intervals + 1)] + [(name, 1) for name in model.parameters])
+        self.output_names = model.outputs
+        self.observable_names = tuple(model.observables)
+        self._build()
+
+    @property
+    def size(self) -> int:
+        return self.layout.size
+
+    @property
+    def theta_size(self) -> int:
+        return self.parameters.size
+
+    def theta(self, nodes: np.ndarray, values: Mapping[str, float]) -> np.ndarray:
+        """The parameter vector from mesh nodes and the model parameters by name."""
+        nodes = np.asarray(nodes, dtype=float)
+        if nodes.shape != (self.intervals + 1,):
+            raise ValueError(f"mesh has {nodes.size} nodes, the compiled BVP expects {self.intervals + 1}")
+        return self.parameters.pack({"mesh": nodes, **values})
+
+    def nodes(self, theta: np.ndarray) -> np.ndarray:
+        return self.parameters.get(theta, "mesh")
+
+    # ------------------------------------------------------------------ build
+    def _interval_function(self) -> ca.Function:
+        m, sch, lay = self.model, self.scheme, self.layout
+        n_x, n_y, n_g, d = lay.n_x, lay.n_y, lay.n_g, sch.degree
+        block = ca.SX.sym("block", lay.block)
+        z = ca.reshape(block[: n_x * (d + 1)], n_x, d + 1)  # column j: states at node j
+        y = ca.reshape(block[n_x * (d + 1):], n_y, d)  # column j: algebraics at tau_j
+        x_next = ca.SX.sym("x_next", n_x)
+        t0 = ca.SX.sym("t0")
+        h = ca.SX.sym("h")
+        g = ca.SX.sym("g", n_g)
+        params = ca.SX.sym("params", len(m.parameters))
+        length = m.length(params)
+        s = length * (t0 + h * ca.DM(sch.tau).T)  # 1 x d
+        ref, ref_derivative = _reference_rows(m, s, params)
+        view = StageView(m, s, z[:, 1:] + ref, y, g, params)
+        rates, algebraic = m.dynamics(view)
+        if set(rates) != set(m.states) or len(rates) != n_x:
+            raise ValueError(f"{m.name}: dynamics must give d/ds of every state {m.states}, got {tuple(rates)}")
+        f = ca.vertcat(*[rates[name] for name in m.states])
+        if len(algebraic) != n_y:
+            raise ValueError(f"{m.name}: dynamics must give {n_y} algebraic residuals, got {len(algebraic)}")
+        colloc = ca.mtimes(z, ca.DM(sch.derivative)) - h * length * (f - ref_derivative)
+        continuity = ca.mtimes(z, ca.DM(sch.end)) - x_next
+        residual = ca.vertcat(ca.vec(colloc), ca.vec(ca.vertcat(*algebraic)) if n_y else ca.SX(0, 1), continuity)
+        w_quad = h * length * ca.DM(sch.weights).T
+        integrals = []
+        for integral in m.integrals.values():
+            factors, integrand = integral if isinstance(integral, tuple) else ((), integral)
+            weights = w_quad
+            for factor in factors:  # constant factors scale the quadrature weights, in order
+                weights = weights * factor
+            integrals.append(ca.sum2(weights * integrand(view)))
+        extrema = [(ca.mmax if op == "max" else ca.mmin)(expr(view)) for op, expr in m.extrema.values()]
+        return ca.Function("interval", [block, x_next, t0, h, g, params], [residual, *integrals, *extrema])
+
+    def _build(self) -> None:
+        lay, m = self.layout, self.model
+        n_x, d, n = lay.n_x, lay.degree, self.intervals
+        w = ca.SX.sym("w", lay.size)
+        theta = ca.SX.sym("theta", self.theta_size)
+        named = self.parameters.symbols(theta)
+        nodes = named["mesh"]
+        params = ca.vertcat(*[named[name] for name in m.parameters]) if m.parameters else ca.SX(0, 1)
+
+        blocks = ca.reshape(w[: n * lay.block], lay.block, n)
+        z_all = blocks[: n_x * (d + 1), :]
+        x_end = w[n * lay.block: n * lay.block + n_x]
+        g = w[n * lay.block + n_x:]
+        x_start = z_all[:n_x, :]  # states at tau = 0 of each interval
+        x_next = ca.horzcat(x_start[:, 1:], x_end)
+        t0 = nodes[:n].T
+        h = (nodes[1:] - nodes[:n]).T
+
+        mapped = self._interval_function().map(n)
+        res, *per_interval = mapped(blocks, x_next, t0, h, g, params)
+        n_int = len(m.integrals)
+        integrals = {name: ca.sum2(v) for name, v in zip(m.integrals, per_interval[:n_int])}
+        extrema = {name: (ca.mmax if op == "max" else ca.mmin)(v)
+                   for (name, (op, _)), v in zip(m.extrema.items(), per_interval[n_int:])}
+
+        length = m.length(params)
+        left_ref, _ = _reference_rows(m, ca.SX.zeros(1, 1), params)
+        right_ref, _ = _reference_rows(m, ca.reshape(length, 1, 1), params)
+        left_dev = z_all[:n_x, 0]  # the states at tau = 0 of the first interval
+        view = EndView(m, left_dev + left_ref, x_end + right_ref, left_dev, x_end, g, params, integrals, extrema)
+        left, right, equations = (ca.vertcat(*rows) if len(rows) else ca.SX(0, 1)
+                                  for rows in (m.left(view), m.right(view), m.equations(view)))
+        residual = ca.vertcat(left, ca.vec(res), right, equations)
+        if residual.numel() != lay.size:
+            raise ValueError(f"{m.name}: {left.numel()} left + {right.numel()} right conditions + "
+                             f"{equations.numel()} equations do not close the system "
+                             f"({residual.numel()} residuals for {lay.size} unknowns)")
+        block_rows = (lay.n_x + lay.n_y) * d + n_x
+        self.rows = {
+            "left": slice(0, left.numel()),
+            "intervals": slice(left.numel(), left.numel() + n * block_rows),
+            "right": slice(left.numel() + n * block_rows, left.numel() + n * block_rows + right.numel()),
+            "equations": slice(lay.size - equations.numel(), lay.size),
+        }
+        observables = [fn(view) for fn in m.observables.values()]
+        diagnostics = [fn(view) for fn in m.diagnostics.values()]
+        outputs = ca.vertcat(*observables, *diagnostics)
+        jac = sparse_jacobian(residual, w)
+        self.residual = ca.Function("residual", [w, theta], [residual])
+        self.residual_jacobian = ca.Function("residual_jacobian", [w, theta], [residual, jac])
+        self.outputs = ca.Function("outputs", [w, theta], [outputs])
+        self.outputs_jacobian = ca.Function(
+            "outputs_jacobian", [w, theta], [sparse_jacobian(ca.vertcat(*observables), w, min_dense=0)])
+        sp = jac.sparsity()
+        self.jacobian_pattern = (np.array(sp.row(), dtype=np.int32), np.array(sp.colind(), dtype=np.int32))
+        self._symbols = (w, theta, residual)
+
+    def equation_row(self, index: int) -> int:
+        """Row of the ``index``-th equation of the global unknowns in the residual."""
+        rows = self.rows["equations"]
+        return rows.start + index
+
+    @cached_property
+    def parameter_jacobian(self) -> ca.Function:
+        """dF/dtheta (w, theta) -> sparse (n, n_theta) (for sensitivities)."""
+        w, theta, residual = self._symbols
+        return ca.Function("parameter_jacobian", [w, theta], [ca.jacobian(residual, theta)])
+
+    @cached_property
+    def evaluator(self) -> "SparseEvaluator":
+        """The buffered (F, J) evaluator of this BVP (one per compiled BVP; not re-entrant)."""
+        from .newton import SparseEvaluator
+
+        return SparseEvaluator(self.residual_jacobian, self.jacobian_pattern, self.size, self.theta_size)
+
+    @cached_property
+    def condensed_solver(self) -> Any:
+        """The static-condensation factorisation of this BVP's Jacobian (None: use SuperLU)."""
+        from .condensation import CondensedSolver
+
+        try:
+            return CondensedSolver.from_bvp(self)
+        except ValueError:
+            return None
+
+    def output_values(self, w: np.ndarray, theta: np.ndarray) -> Dict[str, float]:
+        """Observables and diagnostics by name."""
+        values = np.asarray(self.outputs(w, theta), dtype=float).ravel()
+        return dict(zip(self.output_names, (float(v) for v in values)))
+
+
+if False:  # pragma: no cover - typing only
+    from .newton import SparseEvaluator
+
+_CACHE: Dict[Tuple[Any, ...], CompiledBVP] = {}
+
+
+def compiled_bvp(model: BVPModel, intervals: int, degree: int, kind: str, key: Any = None) -> CompiledBVP:
+    """The cached :class:`CompiledBVP` of a model and discretisation structure.
+
+    ``key`` identifies the model structure (default: the model object itself); models that
+    differ only in parameter values share their compiled functions.
+    """
+    cache_key = (model if key is None else key, int(intervals), int(degree), kind)
+    if cache_key not in _CACHE:
+        _CACHE[cache_key] = CompiledBVP(model, intervals, degree, kind)
+    return _CACHE[cache_key]

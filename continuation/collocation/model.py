@@ -1,0 +1,212 @@
+"""A declared boundary-value problem, the input of the collocation compiler.
+
+A :class:`BVPModel` declares, by name, everything a collocation discretisation needs and
+nothing about any particular physics:
+
+* ``states``: differential states x(s), continuous across the mesh;
+* ``algebraic``: algebraic unknowns y(s), held at the collocation points only (DAE of
+  index 1, e.g. a constitutive law solved for a stretch);
+* ``globals``: scalar unknowns g (eigenvalue-like: a pressure, a uniform tension, ...);
+* ``parameters``: named numeric inputs (values change without rebuilding anything);
+* ``length(P)``: the length of the physical domain s in [0, length] (s = length * t with
+  the normalised mesh coordinate t in [0, 1]);
+* ``reference(s, P)``: an optional known function x_ref(s) (and its derivative); the
+  unknowns are then the deviations x - x_ref, so that x = x_ref is reproduced to rounding
+  and small deviations are computed without cancellation;
+* ``dynamics(v)``: dx/ds and the algebraic residuals at the collocation points;
+* ``left``/``right`` conditions on the end values, ``equations`` closing the global
+  unknowns (they may use the integrals);
+* ``integrals``: integrands over s, integrated by the collocation quadrature (order 2d
+  for Gauss-Legendre);
+* ``extrema``: maxima / minima of expressions over the collocation points (diagnostics,
+  not differentiable);
+* ``observables``: named scalar outputs from the end values, integrals and globals.
+
+Every callable receives a *view* (:class:`StageView` inside the intervals,
+:class:`EndView` for conditions, equations and observables) through which variables are
+addressed by name.  The views hold CasADi symbols; the callables build expressions once,
+when a discretisation is compiled.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable, Dict, Mapping, Optional, Sequence, Tuple
+
+__all__ = ["BVPModel", "StageView", "EndView", "Reference"]
+
+#: x_ref(s) and dx_ref/ds for the states that have a reference (rows: states, columns: points)
+Reference = Mapping[str, Tuple[Any, Any]]
+
+
+class _Named:
+    """Name -> row lookup shared by the views."""
+
+    def __init__(self, names: Sequence[str], kind: str):
+        self.names = tuple(names)
+        self.kind = kind
+        self.index = {name: i for i, name in enumerate(self.names)}
+
+    def __call__(self, name: str) -> int:
+        try:
+            return self.index[name]
+        except KeyError:
+            raise KeyError(f"the model has no {self.kind} named {name!r} (it has {self.names})") from None
+
+
+@dataclass
+class StageView:
+    """Values at the collocation points of one interval (CasADi rows of length d).
+
+    Attributes
+    ----------
+    s : SX (1, d)
+        Physical coordinate of the collocation points.
+    """
+
+    model: "BVPModel"
+    s: Any
+    x: Any  # (n_x, d), full states (deviation + reference)
+    y: Any  # (n_y, d)
+    g: Any  # (n_g,)
+    p: Any  # (n_p,)
+
+    def state(self, name: str) -> Any:
+        return self.x[self.model.state_index(name), :]
+
+    def algebraic(self, name: str) -> Any:
+        return self.y[self.model.algebraic_index(name), :]
+
+    def glob(self, name: str) -> Any:
+        return self.g[self.model.global_index(name)]
+
+    def param(self, name: str) -> Any:
+        return self.p[self.model.parameter_index(name)]
+
+    def has(self, name: str) -> bool:
+        """True if ``name`` is a state, an algebraic or a global unknown of the model."""
+        m = self.model
+        return name in m.states or name in m.algebraic or name in m.globals
+
+
+@dataclass
+class EndView:
+    """End values, globals, parameters and (for equations/observables) integrals and extrema."""
+
+    model: "BVPModel"
+    left: Any  # (n_x,) full states at s = 0
+    right: Any  # (n_x,) full states at s = length
+    left_deviation: Any  # (n_x,) the unknowns at s = 0 (deviations from the reference)
+    right_deviation: Any
+    g: Any
+    p: Any
+    integrals: Dict[str, Any] = field(default_factory=dict)
+    extrema: Dict[str, Any] = field(default_factory=dict)
+
+    def glob(self, name: str) -> Any:
+        return self.g[self.model.global_index(name)]
+
+    def param(self, name: str) -> Any:
+        return self.p[self.model.parameter_index(name)]
+
+    def at_left(self, name: str, deviation: bool = False) -> Any:
+        i = self.model.state_index(name)
+        return (self.left_deviation if deviation else self.left)[i]
+
+    def at_right(self, name: str, deviation: bool = False) -> Any:
+        i = self.model.state_index(name)
+        return (self.right_deviation if deviation else self.right)[i]
+
+    def integral(self, name: str) -> Any:
+        return self.integrals[name]
+
+    def extremum(self, name: str) -> Any:
+        return self.extrema[name]
+
+
+Conditions = Callable[[EndView], Sequence[Any]]
+
+
+@dataclass(frozen=True, eq=False)
+class BVPModel:
+    """A boundary-value problem declared by name (see the module docstring).
+
+    Parameters
+    ----------
+    name : str
+        Label (e.g. the physics it describes).
+    states, algebraic, globals, parameters : tuple of str
+        Names of the unknowns and of the numeric parameters, in their storage order.
+    length : callable P -> SX
+        Length of the physical domain as an expression of the parameter vector P.
+    dynamics : callable StageView -> (dict state -> SX row, list of SX rows)
+        dx/ds for every state (the dict must name each state once) and the algebraic
+        residuals (as many rows as algebraic unknowns).
+    left, right : callable EndView -> list of SX
+        Boundary conditions at s = 0 and s = length.
+    equations : callable EndView -> list of SX
+        Equations closing the global unknowns (after the boundary conditions).
+    integrals : mapping name -> callable StageView -> SX row, or (factors, callable)
+        Integrands over s; constant ``factors`` (a tuple of numbers) multiply the quadrature
+        weights one after the other before the integrand (e.g. (2.0, pi) for 2 pi f).
+    extrema : mapping name -> ("max" | "min", callable StageView -> SX row)
+    observables : mapping name -> callable EndView -> SX
+        Smooth scalar outputs (differentiated for sensitivities).
+    diagnostics : mapping name -> callable EndView -> SX
+        Non-smooth scalar outputs (built from extrema; never differentiated).
+    reference : callable (s, P) -> mapping state -> (value, derivative), optional
+    description : mapping name -> str
+        Long names of the observables and diagnostics (for datasets).
+    """
+
+    name: str
+    states: Tuple[str, ...]
+    algebraic: Tuple[str, ...]
+    globals: Tuple[str, ...]
+    parameters: Tuple[str, ...]
+    length: Callable[[Any], Any]
+    dynamics: Callable[[StageView], Tuple[Mapping[str, Any], Sequence[Any]]]
+    left: Conditions
+    right: Conditions
+    equations: Conditions
+    integrals: Mapping[str, Any] = field(default_factory=dict)
+    extrema: Mapping[str, Tuple[str, Callable[[StageView], Any]]] = field(default_factory=dict)
+    observables: Mapping[str, Callable[[EndView], Any]] = field(default_factory=dict)
+    diagnostics: Mapping[str, Callable[[EndView], Any]] = field(default_factory=dict)
+    reference: Optional[Callable[[Any, Any], Reference]] = None
+    description: Mapping[str, str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for kind in ("states", "algebraic", "globals", "parameters"):
+            names = tuple(getattr(self, kind))
+            if len(set(names)) != len(names):
+                raise ValueError(f"{self.name}: duplicate {kind} names {names}")
+            object.__setattr__(self, kind, names)
+        if not self.states:
+            raise ValueError(f"{self.name}: a BVP needs at least one state")
+        outputs = list(self.observables) + list(self.diagnostics)
+        if len(set(outputs)) != len(outputs):
+            raise ValueError(f"{self.name}: observables and diagnostics must have distinct names")
+        for key, (op, _) in self.extrema.items():
+            if op not in ("max", "min"):
+                raise ValueError(f"{self.name}: extremum {key!r} must be 'max' or 'min', got {op!r}")
+        object.__setattr__(self, "_lookup", {
+            "state": _Named(self.states, "state"), "algebraic": _Named(self.algebraic, "algebraic unknown"),
+            "global": _Named(self.globals, "global unknown"), "parameter": _Named(self.parameters, "parameter")})
+
+    # ------------------------------------------------------------------ lookups
+    def state_index(self, name: str) -> int:
+        return self._lookup["state"](name)  # type: ignore[attr-defined,no-any-return]
+
+    def algebraic_index(self, name: str) -> int:
+        return self._lookup["algebraic"](name)  # type: ignore[attr-defined,no-any-return]
+
+    def global_index(self, name: str) -> int:
+        return self._lookup["global"](name)  # type: ignore[attr-defined,no-any-return]
+
+    def parameter_index(self, name: str) -> int:
+        return self._lookup["parameter"](name)  # type: ignore[attr-defined,no-any-return]
+
+    @property
+    def outputs(self) -> Tuple[str, ...]:
+        """Observables then diagnostics: the order of the compiled ``outputs`` vector."""
+        return tuple(self.observables) + tuple(self.diagnostics)
