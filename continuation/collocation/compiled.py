@@ -254,7 +254,7 @@ class CompiledBVP:
         h = (nodes[1:] - nodes[:n]).T
 
         mapped = self._interval_function().map(n)
-        res, *per_interval = mapped(blocks, x_next, t0, h, g, params)
+        res, *per_interval = mapped.call([blocks, x_next, t0, h, g, params])
         n_int = len(m.integrals)
         integrals = {name: ca.sum2(v) for name, v in zip(m.integrals, per_interval[:n_int])}
         extrema = {name: (ca.mmax if op == "max" else ca.mmin)(v)
