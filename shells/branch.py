@@ -34,6 +34,7 @@ from continuation.collocation import CondensedSolver, prolongate
 
 from .collocation import adapted_nodes, compiled_bvp
 from .mesh import Discretisation
+from .model import shape_model
 from .scene import Scene
 from .solve import DEFAULT_DISCRETISATION, Discretised, estimate_errors_at, solve_discretised
 
@@ -112,7 +113,8 @@ class DroploonProblems:
         self.scene = scene
         self.base = discretisation
         self.pressure_stop = pressure_stop
-        self._problems = {}
+        #: the declared shape model (names and descriptions of the observables)
+        self.model = shape_model(scene.model)
 
     def discretised(self, nodes) -> Discretised:
         nodes = np.asarray(nodes, dtype=float)
@@ -146,7 +148,8 @@ class DroploonProblems:
         outputs = dict(zip(bvp.output_names, ca.vertsplit(bvp.outputs(u, full))))
         residual = ca.Function("droploon", [u, p, theta], [bvp.residual(u, full)])
         scalar = lambda name, expr: ca.Function(name, [u, p, theta], [expr])
-        monitors = {name: scalar(name, outputs[name]) for name in ("pressure", "volume_stretch", "apex_stress")}
+        # every declared observable is carried along the branch (lambda_A is the parameter itself)
+        monitors = {name: scalar(name, outputs[name]) for name in bvp.observable_names if name != "area_stretch"}
         events = {
             "pressure_low": scalar("pressure_low", outputs["pressure"] - self.pressure_stop),
             # the apex stress is ~ DeltaP_hat R near the critical stretch: stop only well below
@@ -264,7 +267,7 @@ class _MeshController:
         if best is None:
             return False
         point.u, point.theta, point.p = w, problems.theta(disc), sol.area_stretch
-        point.monitors = {"pressure": sol.pressure, "volume_stretch": sol.volume_stretch, "apex_stress": sol.apex_stress}
+        point.monitors = {name: sol.observables[name] for name in point.monitors}
         point.callback_values = dict(
             point.callback_values,
             error_estimate=errors["pressure"], curve_error=errors["curve"], area_stretch_error=errors["area_stretch"],

@@ -12,6 +12,8 @@ from .profile import PROFILE_DESCRIPTIONS, PROFILE_UNITS, profile_on_grid
 __all__ = ["branch_dataset", "critical_extrapolation"]
 
 PROFILE_VARIABLES = ("r", "z", "psi", "lambda_s", "lambda_phi", "sigma_s", "sigma_phi")
+#: units of the shape model's observables (lengths in R0, tensions in gamma0)
+OBSERVABLE_UNITS = {"contour_length": "R0", "apex_height": "R0", "apex_stress": "gamma0"}
 SPECIAL_NAMES = {
     "fold:pressure": "pressure_fold",
     "fold:volume_stretch": "volume_fold",
@@ -135,6 +137,12 @@ def branch_dataset(scene, settings, problems, branches: dict) -> xr.Dataset:
         "special": ("point", np.array(labels, dtype=object), {"long_name": "special point label ('' for regular points)"}),
         "branch": ("point", branch_name.astype(object), {"long_name": "inflation or deflation from the reference state"}),
     }
+    # the other observables declared by the shape model, carried along the branch as monitors
+    description = problems.model.description
+    for name in ordered[0][2].monitors if ordered else ():
+        if name not in data_vars:
+            values = np.array([pt.monitors[name] for _, _, pt in ordered])
+            data_vars[name] = ("point", values, {"long_name": description.get(name, name), "units": OBSERVABLE_UNITS.get(name, "1")})
     for name in PROFILE_VARIABLES:
         data_vars[name] = (("point", "s0"), profiles[name], {"units": PROFILE_UNITS[name], "long_name": PROFILE_DESCRIPTIONS[name]})
     coords = {

@@ -92,8 +92,23 @@ class Solution:
         return self.discretised.scene
 
     @property
+    def observables(self) -> dict:
+        """Every declared observable and diagnostic of the shape model by name (see :mod:`shells.model`)."""
+        return dict(self._outputs)
+
+    @property
     def pressure(self) -> float:
         return self._outputs["pressure"]
+
+    @property
+    def contour_length(self) -> float:
+        """Deformed meridian length L from the apex to the rim (units R0)."""
+        return self._outputs["contour_length"]
+
+    @property
+    def apex_height(self) -> float:
+        """Height of the apex above the capillary plane (units R0)."""
+        return self._outputs["apex_height"]
 
     @property
     def area_stretch(self) -> float:
