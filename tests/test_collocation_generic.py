@@ -177,3 +177,20 @@ def test_declarations_that_do_not_close_the_system_are_refused_by_name():
     with pytest.raises(ValueError, match="duplicate states"):
         BVPModel(name="dup", states=("y", "y"), algebraic=(), globals=(), parameters=(), length=lambda p: 1.0,
                  dynamics=lambda v: ({}, []), left=lambda e: [], right=lambda e: [], equations=lambda e: [])
+
+
+@pytest.mark.parametrize("model,values,intervals", [(OSCILLATOR, {"k": 1.0}, 5), (EIGENPROBLEM, {}, 7), (DAE, {"a": 1.3}, 6)],
+                         ids=["oscillator", "eigenproblem", "dae"])
+def test_block_evaluator_matches_the_expanded_graph(model, values, intervals):
+    """The kernels mapped over the intervals give the expanded graph's F and J (same pattern) to rounding."""
+    from continuation.collocation.kernel import BlockEvaluator, kernel
+
+    bvp = compiled_bvp(model, intervals, 3, "legendre")
+    theta = bvp.theta(np.sort(np.r_[0.0, np.random.default_rng(1).uniform(0, 1, intervals - 1), 1.0]), values)
+    w = np.random.default_rng(2).normal(size=bvp.size)
+    F0, J0 = bvp.evaluator(w, theta)
+    evaluator = BlockEvaluator(kernel(model, 3, "legendre"), intervals)
+    F, J = evaluator(w, theta)
+    assert np.array_equal(J.indptr, J0.indptr) and np.array_equal(J.indices, J0.indices)
+    assert np.max(np.abs(F - F0)) <= 1e-14 * (1 + np.max(np.abs(F0)))
+    assert np.max(np.abs(J.data - J0.data)) <= 1e-14 * (1 + np.max(np.abs(J0.data)))

@@ -144,7 +144,7 @@ class Layout:
         return np.concatenate([np.hstack([zz, yy]).ravel(), np.asarray(end, float), np.asarray(g, float)])
 
 
-def _reference_rows(model: BVPModel, s: Any, params: Any) -> Tuple[Any, Any]:
+def reference_rows(model: BVPModel, s: Any, params: Any) -> Tuple[Any, Any]:
     """x_ref(s) and dx_ref/ds as (n_x, m) CasADi matrices (zero rows for states without one)."""
     reference = model.reference(s, params) if model.reference is not None else {}
     unknown = set(reference) - set(model.states)
@@ -154,6 +154,43 @@ def _reference_rows(model: BVPModel, s: Any, params: Any) -> Tuple[Any, Any]:
     values = [reference[name][0] if name in reference else zeros for name in model.states]
     derivatives = [reference[name][1] if name in reference else zeros for name in model.states]
     return ca.vertcat(*values), ca.vertcat(*derivatives)
+
+
+def interval_function(m: BVPModel, sch: CollocationScheme) -> ca.Function:
+    """One interval: (block, x_next, t0, h, g, params) -> (residual rows, integrals..., extrema...)."""
+    lay = Layout(m, 1, sch.degree)
+    n_x, n_y, n_g, d = lay.n_x, lay.n_y, lay.n_g, sch.degree
+    block = ca.SX.sym("block", lay.block)
+    z = ca.reshape(block[: n_x * (d + 1)], n_x, d + 1)  # column j: states at node j
+    y = ca.reshape(block[n_x * (d + 1):], n_y, d)  # column j: algebraics at tau_j
+    x_next = ca.SX.sym("x_next", n_x)
+    t0 = ca.SX.sym("t0")
+    h = ca.SX.sym("h")
+    g = ca.SX.sym("g", n_g)
+    params = ca.SX.sym("params", len(m.parameters))
+    length = m.length(params)
+    s = length * (t0 + h * ca.DM(sch.tau).T)  # 1 x d
+    ref, ref_derivative = reference_rows(m, s, params)
+    view = StageView(m, s, z[:, 1:] + ref, y, g, params)
+    rates, algebraic = m.dynamics(view)
+    if set(rates) != set(m.states) or len(rates) != n_x:
+        raise ValueError(f"{m.name}: dynamics must give d/ds of every state {m.states}, got {tuple(rates)}")
+    f = ca.vertcat(*[rates[name] for name in m.states])
+    if len(algebraic) != n_y:
+        raise ValueError(f"{m.name}: dynamics must give {n_y} algebraic residuals, got {len(algebraic)}")
+    colloc = ca.mtimes(z, ca.DM(sch.derivative)) - h * length * (f - ref_derivative)
+    continuity = ca.mtimes(z, ca.DM(sch.end)) - x_next
+    residual = ca.vertcat(ca.vec(colloc), ca.vec(ca.vertcat(*algebraic)) if n_y else ca.SX(0, 1), continuity)
+    w_quad = h * length * ca.DM(sch.weights).T
+    integrals = []
+    for integral in m.integrals.values():
+        factors, integrand = integral if isinstance(integral, tuple) else ((), integral)
+        weights = w_quad
+        for factor in factors:  # constant factors scale the quadrature weights, in order
+            weights = weights * factor
+        integrals.append(ca.sum2(weights * integrand(view)))
+    extrema = [(ca.mmax if op == "max" else ca.mmin)(expr(view)) for op, expr in m.extrema.values()]
+    return ca.Function("interval", [block, x_next, t0, h, g, params], [residual, *integrals, *extrema])
 
 
 class CompiledBVP:
@@ -201,39 +238,7 @@ class CompiledBVP:
 
     # ------------------------------------------------------------------ build
     def _interval_function(self) -> ca.Function:
-        m, sch, lay = self.model, self.scheme, self.layout
-        n_x, n_y, n_g, d = lay.n_x, lay.n_y, lay.n_g, sch.degree
-        block = ca.SX.sym("block", lay.block)
-        z = ca.reshape(block[: n_x * (d + 1)], n_x, d + 1)  # column j: states at node j
-        y = ca.reshape(block[n_x * (d + 1):], n_y, d)  # column j: algebraics at tau_j
-        x_next = ca.SX.sym("x_next", n_x)
-        t0 = ca.SX.sym("t0")
-        h = ca.SX.sym("h")
-        g = ca.SX.sym("g", n_g)
-        params = ca.SX.sym("params", len(m.parameters))
-        length = m.length(params)
-        s = length * (t0 + h * ca.DM(sch.tau).T)  # 1 x d
-        ref, ref_derivative = _reference_rows(m, s, params)
-        view = StageView(m, s, z[:, 1:] + ref, y, g, params)
-        rates, algebraic = m.dynamics(view)
-        if set(rates) != set(m.states) or len(rates) != n_x:
-            raise ValueError(f"{m.name}: dynamics must give d/ds of every state {m.states}, got {tuple(rates)}")
-        f = ca.vertcat(*[rates[name] for name in m.states])
-        if len(algebraic) != n_y:
-            raise ValueError(f"{m.name}: dynamics must give {n_y} algebraic residuals, got {len(algebraic)}")
-        colloc = ca.mtimes(z, ca.DM(sch.derivative)) - h * length * (f - ref_derivative)
-        continuity = ca.mtimes(z, ca.DM(sch.end)) - x_next
-        residual = ca.vertcat(ca.vec(colloc), ca.vec(ca.vertcat(*algebraic)) if n_y else ca.SX(0, 1), continuity)
-        w_quad = h * length * ca.DM(sch.weights).T
-        integrals = []
-        for integral in m.integrals.values():
-            factors, integrand = integral if isinstance(integral, tuple) else ((), integral)
-            weights = w_quad
-            for factor in factors:  # constant factors scale the quadrature weights, in order
-                weights = weights * factor
-            integrals.append(ca.sum2(weights * integrand(view)))
-        extrema = [(ca.mmax if op == "max" else ca.mmin)(expr(view)) for op, expr in m.extrema.values()]
-        return ca.Function("interval", [block, x_next, t0, h, g, params], [residual, *integrals, *extrema])
+        return interval_function(self.model, self.scheme)
 
     def _build(self) -> None:
         lay, m = self.layout, self.model
@@ -261,8 +266,8 @@ class CompiledBVP:
                    for (name, (op, _)), v in zip(m.extrema.items(), per_interval[n_int:])}
 
         length = m.length(params)
-        left_ref, _ = _reference_rows(m, ca.SX.zeros(1, 1), params)
-        right_ref, _ = _reference_rows(m, ca.reshape(length, 1, 1), params)
+        left_ref, _ = reference_rows(m, ca.SX.zeros(1, 1), params)
+        right_ref, _ = reference_rows(m, ca.reshape(length, 1, 1), params)
         left_dev = z_all[:n_x, 0]  # the states at tau = 0 of the first interval
         view = EndView(m, left_dev + left_ref, x_end + right_ref, left_dev, x_end, g, params, integrals, extrema)
         left, right, equations = (ca.vertcat(*rows) if len(rows) else ca.SX(0, 1)

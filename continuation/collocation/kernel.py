@@ -1,0 +1,244 @@
+"""Block evaluation of a collocation BVP: CasADi kernels built once per (model, degree, scheme).
+
+The fully expanded CasADi graph of :class:`~continuation.collocation.compiled.CompiledBVP` is
+rebuilt (and differentiated) for every number of intervals N met, which costs 0.1-1 s per N.
+Here the work is split at the interval boundary instead:
+
+* ``interval``: one interval's residual rows, their dense Jacobian with respect to the
+  interval's unknowns (its block, the next node's states, the globals), the interval's
+  contribution to every integral with its gradient, and the extrema -- built once;
+* ``ends``: the boundary conditions, the equations of the globals and the observables as
+  functions of the end states, the globals, the parameters and the integrals, with their
+  Jacobians -- built once.
+
+For any N the interval kernel is mapped over the intervals (a CasADi ``map``: no new graph)
+and the sparse Jacobian is assembled with NumPy from the block Jacobians through index maps
+computed once per N (the chain rule through the integrals for the dense rows).  The result is
+the same F and J as the expanded graph up to rounding.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+from typing import Any, Tuple
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sps
+
+from .model import BVPModel, EndView
+from .scheme import scheme as get_scheme
+
+__all__ = ["Kernel", "kernel", "BlockEvaluator"]
+
+
+class _Buffers:
+    """Zero-copy evaluation of a CasADi Function: inputs and outputs are preallocated arrays.
+
+    Dense matrices are stored column-major by CasADi: ``inputs[i]`` / ``outputs[i]`` are flat
+    arrays of ``nnz`` entries in that order.  Not re-entrant.
+    """
+
+    def __init__(self, function: ca.Function):
+        self.function = function
+        self.inputs = [np.zeros(function.nnz_in(i)) for i in range(function.n_in())]
+        self.outputs = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
+        self._buffer, self._trigger = function.buffer()
+        for i, array in enumerate(self.inputs):
+            self._buffer.set_arg(i, memoryview(array))
+        for i, array in enumerate(self.outputs):
+            self._buffer.set_res(i, memoryview(array))
+
+    def __call__(self) -> None:
+        self._trigger()
+
+
+class Kernel:
+    """The per-(model, degree, scheme) CasADi functions (see the module docstring)."""
+
+    def __init__(self, model: BVPModel, degree: int, kind: str):
+        from .compiled import Layout, interval_function, reference_rows
+
+        self.model = model
+        self.scheme = get_scheme(degree, kind)
+        lay = Layout(model, 1, self.scheme.degree)
+        self.n_x, self.n_y, self.n_g, self.B = lay.n_x, lay.n_y, lay.n_g, lay.block
+        self.n_p = len(model.parameters)
+        self.K, self.E = len(model.integrals), len(model.extrema)
+        base = interval_function(model, self.scheme)
+        block = ca.SX.sym("block", self.B)
+        x_next = ca.SX.sym("x_next", self.n_x)
+        t0, h = ca.SX.sym("t0"), ca.SX.sym("h")
+        g = ca.SX.sym("g", self.n_g)
+        params = ca.SX.sym("params", self.n_p)
+        outs = base.call([block, x_next, t0, h, g, params])
+        res, integrals, extrema = outs[0], outs[1:1 + self.K], outs[1 + self.K:]
+        ints = ca.vertcat(*integrals) if integrals else ca.SX(0, 1)
+        ext = ca.vertcat(*extrema) if extrema else ca.SX(0, 1)
+        unknowns = ca.vertcat(block, x_next, g)
+        self.R = res.numel()
+        self.C = unknowns.numel()
+        jac_res = ca.jacobian(res, unknowns)
+        jac_int = ca.jacobian(ints, ca.vertcat(block, g))
+        self.res_pattern = jac_res.sparsity()
+        self.int_pattern = jac_int.sparsity()
+        self.interval = ca.Function(
+            "interval_kernel", [block, x_next, t0, h, g, params],
+            [res, ca.densify(jac_res), ints, ca.densify(jac_int), ext])
+        # ---- ends
+        n_x = self.n_x
+        xl, xr = ca.SX.sym("x_left", n_x), ca.SX.sym("x_right", n_x)
+        I_sym, E_sym = ca.SX.sym("I", self.K), ca.SX.sym("E", self.E)
+        length = model.length(params)
+        left_ref, _ = reference_rows(model, ca.SX.zeros(1, 1), params)
+        right_ref, _ = reference_rows(model, ca.reshape(length, 1, 1), params)
+        view = EndView(model, xl + left_ref, xr + right_ref, xl, xr, g, params,
+                       dict(zip(model.integrals, ca.vertsplit(I_sym))) if self.K else {},
+                       dict(zip(model.extrema, ca.vertsplit(E_sym))) if self.E else {})
+        left, right, eqs = (ca.vertcat(*rows) if len(rows) else ca.SX(0, 1)
+                            for rows in (model.left(view), model.right(view), model.equations(view)))
+        self.n_left, self.n_right, self.n_eq = left.numel(), right.numel(), eqs.numel()
+        rows = ca.vertcat(left, right, eqs)
+        obs = ca.vertcat(*[fn(view) for fn in model.observables.values()]) if model.observables else ca.SX(0, 1)
+        diag = ca.vertcat(*[fn(view) for fn in model.diagnostics.values()]) if model.diagnostics else ca.SX(0, 1)
+        local = ca.vertcat(xl, xr, g, I_sym)
+        self.ends = ca.Function(
+            "ends_kernel", [xl, xr, g, params, I_sym, E_sym],
+            [rows, ca.densify(ca.jacobian(rows, local)), obs, ca.densify(ca.jacobian(obs, local)), diag])
+        self.rows_pattern = ca.jacobian(rows, local).sparsity()
+
+
+@lru_cache(maxsize=None)
+def _kernel(key: Any, model: BVPModel, degree: int, kind: str) -> Kernel:
+    return Kernel(model, degree, kind)
+
+
+def kernel(model: BVPModel, degree: int, kind: str, key: Any = None) -> Kernel:
+    """The cached :class:`Kernel` (``key`` identifies the model structure, default the model)."""
+    return _kernel(model if key is None else key, model, int(degree), kind)
+
+
+class BlockEvaluator:
+    """(F, J) of the collocation BVP on N intervals from the mapped kernels.
+
+    Same call signature and results as :class:`~continuation.collocation.newton.SparseEvaluator`
+    on the expanded graph: ``evaluate(w, theta) -> (F, J)`` with J a SciPy CSC matrix of the
+    fixed pattern :attr:`pattern`.
+    """
+
+    def __init__(self, kern: Kernel, intervals: int):
+        self.kernel = k = kern
+        self.N = N = int(intervals)
+        # the globals and parameters are shared by all intervals (not repeated)
+        self.mapped = _Buffers(k.interval.map("mapped_interval", "serial", N, [4, 5], []))
+        self.ends = _Buffers(k.ends)
+        n_x, B, n_g = k.n_x, k.B, k.n_g
+        self.n = n = N * B + n_x + n_g
+        self.top = k.n_left
+        self.g_cols = np.arange(n - n_g, n)
+        # ---- columns of every interval's unknowns [block, x_next, g] in w
+        block_cols = np.arange(N)[:, None] * B + np.arange(B)[None, :]
+        next_cols = np.where(np.arange(N)[:, None] < N - 1, (np.arange(N)[:, None] + 1) * B + np.arange(n_x)[None, :],
+                             N * B + np.arange(n_x)[None, :])
+        interval_cols = np.concatenate([block_cols, next_cols, np.broadcast_to(self.g_cols, (N, n_g))], axis=1)  # (N, C)
+        # structural nonzeros of the interval rows (the kernel's pattern, for every interval)
+        rp = k.res_pattern
+        r_rows = np.array(rp.row(), dtype=np.int64)
+        r_cols = np.repeat(np.arange(k.C), np.diff(np.array(rp.colind())))
+        rows_i = self.top + np.arange(N)[:, None] * k.R + r_rows[None, :]  # (N, nnz_r)
+        cols_i = interval_cols[:, r_cols]
+        self._res_select = (r_rows, r_cols)  # positions in the dense (R, C) block Jacobian
+        # dense rows (left, right, equations): all columns they can reach
+        n_dense = k.n_left + k.n_right + k.n_eq
+        dense_row_ids = np.concatenate([np.arange(k.n_left), n - k.n_eq - k.n_right + np.arange(k.n_right),
+                                        n - k.n_eq + np.arange(k.n_eq)])
+        self.dense_rows = dense_row_ids
+        dense_pattern = self._dense_pattern(n_dense)
+        d_rows, d_cols = np.nonzero(dense_pattern)
+        all_rows = np.concatenate([rows_i.ravel(), dense_row_ids[d_rows]])
+        all_cols = np.concatenate([cols_i.ravel(), d_cols])
+        order = np.lexsort((all_rows, all_cols))  # CSC: by column, then row
+        self._order = order
+        self._dense_select = (d_rows, d_cols)
+        self.pattern = (all_rows[order].astype(np.int32),
+                        np.searchsorted(all_cols[order], np.arange(n + 1)).astype(np.int32))
+        self._template = sps.csc_matrix((np.zeros(len(order)), self.pattern[0], self.pattern[1]), shape=(n, n))
+        self._interval_cols = interval_cols
+        self._block_cols = block_cols
+        # quadrature gradients: columns [block, g] of every interval
+        self._int_cols = np.concatenate([block_cols, np.broadcast_to(self.g_cols, (N, n_g))], axis=1)
+
+    def _dense_pattern(self, n_dense: int) -> np.ndarray:
+        """Structural pattern (n_dense, n) of the boundary and equation rows (chain rule through I)."""
+        k, N, n = self.kernel, self.N, self.n
+        rp = np.array(ca.DM(k.rows_pattern, 1).full(), dtype=bool)  # (n_dense, 2 n_x + n_g + K)
+        n_x, n_g = k.n_x, k.n_g
+        out = np.zeros((n_dense, n), dtype=bool)
+        out[:, :n_x] |= rp[:, :n_x]  # x_left: the states at tau = 0 of interval 0
+        out[:, N * k.B:N * k.B + n_x] |= rp[:, n_x:2 * n_x]
+        out[:, self.g_cols] |= rp[:, 2 * n_x:2 * n_x + n_g]
+        if k.K:
+            ip = np.array(ca.DM(k.int_pattern, 1).full(), dtype=bool)  # (K, B + n_g)
+            reach = np.zeros((k.K, n), dtype=bool)
+            block_cols = np.arange(N)[:, None] * k.B + np.arange(k.B)[None, :]
+            for q in range(k.K):  # K integrals (a handful), vectorised over intervals
+                reach[q, block_cols[:, ip[q, :k.B]].ravel()] = True
+                reach[q, self.g_cols[ip[q, k.B:]]] = True
+            uses = rp[:, 2 * n_x + n_g:]  # (n_dense, K)
+            out |= (uses.astype(int) @ reach.astype(int)) > 0
+        return out
+
+    def __call__(self, w: np.ndarray, theta: np.ndarray) -> Tuple[np.ndarray, sps.csc_matrix]:
+        k, N, n = self.kernel, self.N, self.n
+        n_x, B, n_g = k.n_x, k.B, k.n_g
+        w = np.asarray(w, dtype=float)
+        nodes = theta[:N + 1]
+        params = theta[N + 1:]
+        blocks = w[:N * B].reshape(N, B)
+        x_end = w[N * B:N * B + n_x]
+        g = w[n - n_g:]
+        # mapped inputs, column-major: blocks (B, N) is w's block part as it is stored
+        a_block, a_next, a_t0, a_h, a_g, a_p = self.mapped.inputs
+        a_block[:] = w[:N * B]
+        nxt = a_next.reshape(N, n_x)
+        nxt[:-1] = blocks[1:, :n_x]
+        nxt[-1] = x_end
+        a_t0[:] = nodes[:N]
+        a_h[:] = nodes[1:] - nodes[:N]
+        a_g[:] = g
+        a_p[:] = params
+        self.mapped()
+        res, jres, ints, jints, ext = self.mapped.outputs
+        jres = jres.reshape(N, k.C, k.R)  # interval-major, column-major (C, R) per interval
+        F = np.empty(n)
+        F[self.top:self.top + N * k.R] = res
+        I = ints.reshape(N, k.K).sum(axis=0)
+        ext = ext.reshape(N, k.E)
+        E = np.array([ext[:, q].max() if op == "max" else ext[:, q].min()
+                      for q, (op, _) in enumerate(k.model.extrema.values())])
+        e_xl, e_xr, e_g, e_p, e_I, e_E = self.ends.inputs
+        e_xl[:] = blocks[0, :n_x]
+        e_xr[:] = x_end
+        e_g[:] = g
+        e_p[:] = params
+        e_I[:] = I
+        e_E[:] = E
+        self.ends()
+        rows = self.ends.outputs[0]
+        jrows = self.ends.outputs[1].reshape(-1, len(rows)).T  # column-major (n_rows, n_local)
+        F[self.dense_rows] = rows
+        # dense rows: local columns, then through the integrals
+        dense = np.zeros((len(rows), n))
+        dense[:, :n_x] += jrows[:, :n_x]
+        dense[:, N * B:N * B + n_x] += jrows[:, n_x:2 * n_x]
+        dense[:, self.g_cols] += jrows[:, 2 * n_x:2 * n_x + n_g]
+        if k.K:
+            jints = jints.reshape(N, B + n_g, k.K)  # interval-major, column-major (B + n_g, K)
+            dIdw = np.zeros((k.K, n))
+            dIdw[:, :N * B] = jints[:, :B, :].reshape(N * B, k.K).T
+            dIdw[:, self.g_cols] += jints[:, B:, :].sum(axis=0).T
+            dense += jrows[:, 2 * n_x + n_g:] @ dIdw
+        r_rows, r_cols = self._res_select
+        values = np.concatenate([jres[:, r_cols, r_rows].ravel(), dense[self._dense_select]])
+        J = self._template.copy()
+        J.data[:] = values[self._order]
+        return F, J
