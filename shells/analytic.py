@@ -9,9 +9,12 @@ Three groups of functions (paper Secs. 2.2-2.3 and the annex "annex:PressDefNeed
 formulas were re-derived, see docs/errata.md where they differ from the paper):
 
 * spheres (paper Table 1): pressure, critical stretch (zero pressure), stretch and value of
-  the pressure maximum; closed forms for Gibbs, NeoHooke, Hooke and NonlinearHooke and a
-  generic numerical route (CasADi automatic differentiation of the law + ``brentq``) used
-  for CompressibleNeoHooke and as an independent check of the closed forms;
+  the pressure maximum; the closed forms are methods of the laws (``Law.sphere_tension``,
+  ``sphere_tension_derivative``, ``sphere_critical_area_stretch``,
+  ``sphere_max_pressure_area_stretch``; Gibbs, NeoHooke, Hooke and NonlinearHooke have them,
+  CompressibleNeoHooke only the derivative), and a generic numerical route (CasADi automatic
+  differentiation of the law + ``brentq``) is used for a law without them and as an
+  independent check of the closed forms;
 * spherical sectors on a capillary (paper Sec. 2.3, Eqs. GeometricalCorrection and
   PressureDefNeedle): radius, geometric correction f, pressure, critical stretch, maximum,
   volume stretch, sphere-approximation error;
@@ -30,7 +33,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .geometry import ReferenceSector, check_capillary_ratio, sector_volume
-from .laws import CompressibleNeoHooke, Gibbs, Hooke, Law, NeoHooke, NonlinearHooke
+from .laws import Law
 
 __all__ = [
     "sphere_pressure",
@@ -88,30 +91,21 @@ def _rho(rho) -> np.ndarray:
     return r
 
 
-def _has_closed_form(law: Law) -> bool:
-    return type(law) in (Gibbs, NeoHooke, Hooke, NonlinearHooke)
+def _has_closed_form(law: Law, quantity: str = "sphere_critical_area_stretch") -> bool:
+    """Whether the law defines the closed form ``quantity`` (a method of the law, see shells.laws.CLOSED_FORMS)."""
+    return law.has_closed_form(quantity)
+
+
+def _no_closed_form(law: Law) -> ValueError:
+    return ValueError(f"no closed form for the law {law.name!r}; use method='numeric'")
 
 
 # ----------------------------------------------------------------- tension and derivative
 def _tension_derivative_closed(law: Law, x: np.ndarray):
-    """d sigma_hat / d lambda_A of a sphere, hand-derived per law (None if not available)."""
-    a = law.alpha
-    if type(law) is Gibbs:  # sigma = 1 + alpha ln x
-        return a / x
-    if type(law) is NeoHooke:  # sigma = 1 + alpha/3 (1 - x^-3)
-        return a * x ** -4.0
-    if type(law) is Hooke:  # sigma = 1 + 2 alpha (sqrt x - 1)
-        return a / np.sqrt(x)
-    if type(law) is NonlinearHooke:  # sigma = 1 + 2 alpha (1 - x^-1/2)
-        return a * x ** -1.5
-    if type(law) is CompressibleNeoHooke:
-        # sigma = 1 + G h0 (1 - C33/x), with ln C33 + 2 ln x = 2 g (1 - C33) (det C = x^2);
-        # implicit differentiation: dC33/dx = -2 C33 / (x (1 + 2 g C33)).
-        g = law.shear_to_lame
-        shear = law.skin_shear(a, g)
-        c33 = law.thickness_c33(x ** 2)
-        return shear * c33 / x ** 2 * (1.0 + 2.0 / (1.0 + 2.0 * g * c33))
-    return None
+    """d sigma_hat / d lambda_A of a sphere, the law's hand-derived closed form (None if it has none)."""
+    if not law.has_closed_form("sphere_tension_derivative"):
+        return None
+    return law.sphere_tension_derivative(x)
 
 
 @lru_cache(maxsize=64)
@@ -168,7 +162,7 @@ def _tension_and_derivative(law: Law, x, method: str = "auto"):
     d = _tension_derivative_closed(law, x)
     if d is None:
         if method == "closed":
-            raise ValueError(f"no closed form for the law {law.name!r}; use method='numeric'")
+            raise _no_closed_form(law)
         return _tension_and_derivative_generic(law, x)
     return np.asarray(law.sphere_tension_from_area(x), dtype=float), d
 
@@ -203,8 +197,9 @@ def sphere_tension_derivative(law: Law, area_stretch, method: str = "auto"):
     area_stretch : float or array_like
         lambda_A (> 0), any shape.
     method : {'auto', 'closed', 'numeric'}
-        'closed': hand-derived formula (Gibbs alpha/x, NeoHooke alpha x^-4, Hooke alpha x^-1/2,
-        NonlinearHooke alpha x^-3/2, CompressibleNeoHooke by implicit differentiation of C33);
+        'closed': the law's hand-derived ``law.sphere_tension_derivative`` (Gibbs alpha/x,
+        NeoHooke alpha x^-4, Hooke alpha x^-1/2, NonlinearHooke alpha x^-3/2,
+        CompressibleNeoHooke by implicit differentiation of C33);
         'numeric': CasADi automatic differentiation of the law's expressions;
         'auto': closed when available.
 
@@ -218,29 +213,15 @@ def sphere_tension_derivative(law: Law, area_stretch, method: str = "auto"):
 
 
 def _closed_sphere_critical(law: Law) -> float:
-    a = law.alpha
-    if type(law) is Gibbs:  # 1 + alpha ln x = 0
-        return math.exp(-1.0 / a)
-    if type(law) is NeoHooke:  # 1 + alpha/3 (1 - x^-3) = 0
-        return (a / (a + 3.0)) ** (1.0 / 3.0)
-    if type(law) is Hooke:  # 1 + 2 alpha (sqrt x - 1) = 0, needs alpha > 1/2
-        return (1.0 - 0.5 / a) ** 2 if a > 0.5 else math.nan
-    if type(law) is NonlinearHooke:  # 1 + 2 alpha (1 - 1/lambda) = 0 -> lambda = 2 alpha/(1 + 2 alpha)
-        return (2.0 * a / (1.0 + 2.0 * a)) ** 2
-    raise ValueError(f"no closed form for the law {law.name!r}; use method='numeric'")
+    if not law.has_closed_form("sphere_critical_area_stretch"):
+        raise _no_closed_form(law)
+    return float(law.sphere_critical_area_stretch())
 
 
 def _closed_sphere_max(law: Law) -> float:
-    a = law.alpha
-    if type(law) is Gibbs:  # d/dx[(1 + alpha ln x) x^-1/2] = 0 -> 1 + alpha ln x = 2 alpha
-        return math.exp(2.0 - 1.0 / a)
-    if type(law) is NeoHooke:  # alpha x^-3 - (1 + alpha/3)/2 + alpha/6 x^-3 = 0
-        return (7.0 * a / (a + 3.0)) ** (1.0 / 3.0)
-    if type(law) is Hooke:  # DeltaP = 2 alpha + (1 - 2 alpha)/sqrt(x): monotonic
-        return math.nan
-    if type(law) is NonlinearHooke:  # DeltaP = (1 + 2a)/lambda - 2a/lambda^2 -> lambda = 4a/(1 + 2a)
-        return (4.0 * a / (1.0 + 2.0 * a)) ** 2
-    raise ValueError(f"no closed form for the law {law.name!r}; use method='numeric'")
+    if not law.has_closed_form("sphere_max_pressure_area_stretch"):
+        raise _no_closed_form(law)
+    return float(law.sphere_max_pressure_area_stretch())
 
 
 def _numeric_critical(law: Law, method: str) -> float:
@@ -335,8 +316,9 @@ def sphere_critical_area_stretch(law: Law, method: str = "auto") -> float:
     ----------
     law : shells.laws.Law
     method : {'auto', 'closed', 'numeric'}
-        'closed' (Gibbs exp(-1/alpha); NeoHooke (alpha/(alpha+3))^(1/3); Hooke
-        (1 - 1/(2 alpha))^2 for alpha > 1/2; NonlinearHooke (2 alpha/(1 + 2 alpha))^2),
+        'closed' (``law.sphere_critical_area_stretch()``: Gibbs exp(-1/alpha); NeoHooke
+        (alpha/(alpha+3))^(1/3); Hooke (1 - 1/(2 alpha))^2 for alpha > 1/2; NonlinearHooke
+        (2 alpha/(1 + 2 alpha))^2),
         'numeric' (brentq on sigma_hat(lambda_A), the largest root below 1), or 'auto'.
 
     Returns
@@ -347,7 +329,7 @@ def sphere_critical_area_stretch(law: Law, method: str = "auto") -> float:
     """
     # paper Table 1, column "Critical stretch" (Hooke row re-derived from Eq. HookeTension)
     law, method = _check_law(law), _check_method(method)
-    if method == "numeric" or (method == "auto" and not _has_closed_form(law)):
+    if method == "numeric" or (method == "auto" and not _has_closed_form(law, "sphere_critical_area_stretch")):
         return _numeric_critical(law, "numeric" if method == "numeric" else "auto")
     return _closed_sphere_critical(law)
 
@@ -359,8 +341,8 @@ def sphere_max_pressure_area_stretch(law: Law, method: str = "auto") -> float:
     ----------
     law : shells.laws.Law
     method : {'auto', 'closed', 'numeric'}
-        'closed' (Gibbs exp(2 - 1/alpha); NeoHooke (7 alpha/(alpha+3))^(1/3); Hooke: none;
-        NonlinearHooke (4 alpha/(1 + 2 alpha))^2), 'numeric' (brentq on the root of
+        'closed' (``law.sphere_max_pressure_area_stretch()``: Gibbs exp(2 - 1/alpha); NeoHooke
+        (7 alpha/(alpha+3))^(1/3); Hooke: none; NonlinearHooke (4 alpha/(1 + 2 alpha))^2), 'numeric' (brentq on the root of
         d(DeltaP_hat)/d lambda_A, i.e. of 2 lambda_A sigma' - sigma, with the derivative by
         automatic differentiation), or 'auto'.
 
@@ -372,7 +354,7 @@ def sphere_max_pressure_area_stretch(law: Law, method: str = "auto") -> float:
     """
     # paper Table 1, column "Stretch at maximum pressure"
     law, method = _check_law(law), _check_method(method)
-    if method == "numeric" or (method == "auto" and not _has_closed_form(law)):
+    if method == "numeric" or (method == "auto" and not _has_closed_form(law, "sphere_max_pressure_area_stretch")):
         m = "numeric" if method == "numeric" else "auto"
         crit = _numeric_critical(law, m)
         return _numeric_max(law, 0.0, 0.0 if math.isnan(crit) else crit, m)
@@ -666,6 +648,8 @@ def geometric_factor(rho, radius, larger_than_hemisphere: bool = True):
 def annex_tension(law: Law, rho, radial_stretch, hooke_first_order: bool = False):
     """Tension sigma_hat of a sector larger than a hemisphere, as a function of lambda = R/R0.
 
+    ``law.annex_tension(lambda, xi)``, the law's closed form where it has one:
+
     Gibbs:     1 + 2 alpha ln lambda + alpha ln xi              (annex Eq. GibbsNeedle)
     NeoHooke:  1 + alpha/3 (1 - lambda^-6 xi^-3)                 (annex Eq. NeoHookeNeedleAnnexe1)
     Hooke:     1 + 2 alpha (lambda sqrt(xi) - 1)                 (exact sector form), or with
@@ -691,21 +675,12 @@ def annex_tension(law: Law, rho, radial_stretch, hooke_first_order: bool = False
     law = _check_law(law)
     lam = np.asarray(radial_stretch, dtype=float)
     xi = geometric_factor(rho, lam)
-    a = law.alpha
     if hooke_first_order:
-        if type(law) is not Hooke:
-            raise ValueError("hooke_first_order applies to the Hooke law only")
         return annex_hooke_first_order_tension(law, rho, lam)
-    if type(law) is Gibbs:
-        return 1.0 + 2.0 * a * np.log(lam) + a * np.log(xi)
-    if type(law) is NeoHooke:
-        return 1.0 + a / 3.0 * (1.0 - lam ** -6.0 * xi ** -3.0)
-    if type(law) is Hooke:
-        return 1.0 + 2.0 * a * (lam * np.sqrt(xi) - 1.0)
-    return np.asarray(law.sphere_tension_from_area(lam ** 2 * xi), dtype=float)
+    return law.annex_tension(lam, xi)
 
 
-def annex_hooke_first_order_tension(law: Hooke, rho, radial_stretch):
+def annex_hooke_first_order_tension(law: Law, rho, radial_stretch):
     """The paper's first-order Hooke sector tension sigma_sphere(lambda) + alpha (xi - 1) lambda.
 
     Differs from the exact 1 + 2 alpha (lambda sqrt(xi) - 1) by -alpha lambda (xi - 1)^2 / 4
@@ -713,7 +688,8 @@ def annex_hooke_first_order_tension(law: Hooke, rho, radial_stretch):
 
     Parameters
     ----------
-    law : shells.laws.Hooke
+    law : shells.laws.Law
+        A law with the closed form ``annex_first_order_tension`` (the Hooke law).
     rho : float or array_like
         Capillary ratio Rn/R0 in (0, 1).
     radial_stretch : float or array_like
@@ -724,11 +700,11 @@ def annex_hooke_first_order_tension(law: Hooke, rho, radial_stretch):
     ndarray
         sigma_hat (units of gamma0).
     """
-    if type(_check_law(law)) is not Hooke:
-        raise ValueError("annex_hooke_first_order_tension applies to the Hooke law only")
+    if not _check_law(law).has_closed_form("annex_first_order_tension"):
+        raise ValueError(f"the first-order annex form applies to the Hooke law only, not to {law.name!r}")
     lam = np.asarray(radial_stretch, dtype=float)
     xi = geometric_factor(rho, lam)
-    return np.asarray(law.sphere_tension(lam), dtype=float) + law.alpha * (xi - 1.0) * lam
+    return law.annex_first_order_tension(lam, xi)
 
 
 def annex_critical_radial_stretch(law: Law, rho: float, method: str = "auto") -> float:
