@@ -6,8 +6,6 @@ import sys
 
 import numpy as np
 
-MODELS = ("neo-hooke", "gibbs", "hooke", "nonlinear-hooke", "compressible-neo-hooke")
-
 
 def _positive(text: str) -> float:
     value = float(text)
@@ -23,23 +21,85 @@ def _ratio(text: str) -> float:
     return value
 
 
+def _law_options() -> dict:
+    """{flag: [(model, ParameterSpec), ...]}: the law-specific parameters of the registered laws.
+
+    Generated from the laws' declarations (``shells.laws.parameter``); alpha, common to every
+    law, is the scene option ``--alpha``.  Laws sharing a flag share one option.
+    """
+    from shells.laws import LAW_NAMES, Law
+
+    common = set(Law.parameter_names)
+    options: dict = {}
+    for model, cls in LAW_NAMES.items():
+        for spec in cls.parameters:
+            if spec.name not in common:
+                options.setdefault(spec.option, []).append((model, spec))
+    return options
+
+
+def _dest(flag: str) -> str:
+    return flag.lstrip("-").replace("-", "_")
+
+
 def add_scene_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--model", choices=MODELS, default="neo-hooke", help="constitutive law of the interface (default: neo-hooke)")
+    """The scene options: --model (one of the registered laws), --alpha and --rho."""
+    from shells.laws import LAW_NAMES
+
+    models = tuple(LAW_NAMES)
+    parser.add_argument("--model", choices=models, default="neo-hooke", help="constitutive law of the interface (default: neo-hooke)")
     parser.add_argument("--alpha", type=_positive, default=10.0, help="elastocapillary number K/gamma0 (default: 10)")
     parser.add_argument("--rho", type=_ratio, default=0.5, help="capillary ratio Rn/R0 in (0, 1) (default: 0.5)")
-    parser.add_argument("--shear-to-lame", type=float, default=0.1, help="G/Lambda of the compressible neo-Hooke skin (default: 0.1)")
-    parser.add_argument("--poisson", type=float, default=0.5, help="2D Poisson ratio of the nonlinear Hooke skin (default: 0.5)")
+
+
+def add_law_arguments(parser: argparse.ArgumentParser) -> None:
+    """One option per law-specific parameter of the registered laws, from their declarations.
+
+    Added after every other option of a sub-command, so that a law flag colliding with one
+    of them is reported here.  The options default to None (not given): the law's own
+    default applies, and a flag given for a model that does not have it is an error (see
+    :func:`law_from_args`).
+    """
+    group = parser.add_argument_group("law parameters", "each applies only to the models named in its help")
+    for flag, users in _law_options().items():
+        text = "; ".join(f"{spec.description} (--model {model}, default: {spec.default:g})" for model, spec in users)
+        try:
+            group.add_argument(flag, dest=_dest(flag), type=float, default=None, help=text)
+        except argparse.ArgumentError as exc:
+            names = ", ".join(model for model, _ in users)
+            raise ValueError(
+                f"the parameter flag {flag} of the law(s) {names} collides with a droploon option; "
+                "give its parameter() another flag="
+            ) from exc
+
+
+def law_from_args(args):
+    """The law of ``--model`` with ``--alpha`` and the law flags that were given (others: the law's defaults).
+
+    Raises
+    ------
+    ValueError
+        If a law flag was given that the chosen model does not have, or a value is out of range.
+    """
+    import shells
+
+    kwargs = {}
+    for flag, users in _law_options().items():
+        value = getattr(args, _dest(flag), None)
+        if value is None:
+            continue
+        spec = next((spec for model, spec in users if model == args.model), None)
+        if spec is None:
+            owners = ", ".join(model for model, _ in users)
+            raise ValueError(f"{flag} does not apply to --model {args.model} (it is a parameter of --model {owners})")
+        kwargs[spec.name] = value
+    return shells.law_from_name(args.model, args.alpha, **kwargs)
 
 
 def make_scene(args):
     import shells
 
-    extra = {}
-    if args.model == "compressible-neo-hooke":
-        extra["shear_to_lame"] = args.shear_to_lame
-    if args.model == "nonlinear-hooke":
-        extra["poisson"] = args.poisson
-    return shells.Scene(shells.law_from_name(args.model, args.alpha, **extra), capillary_ratio=args.rho)
+    return shells.Scene(law_from_args(args), capillary_ratio=args.rho)
 
 
 def cmd_solve(args) -> int:
@@ -124,6 +184,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--intervals", type=int, default=16, help="mesh intervals (default: 16)")
     p.add_argument("--degree", type=int, default=4, help="collocation degree (default: 4)")
     p.add_argument("--out", help="write the profile (xarray/netCDF) to this file")
+    add_law_arguments(p)
     p.set_defaults(func=cmd_solve)
 
     t = sub.add_parser(
@@ -144,6 +205,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--out", default="branch.nc", help="output netCDF file (default: branch.nc)")
     t.add_argument("--plot", help="write a plot of DeltaP_hat(lambda_A) to this PNG file")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_law_arguments(t)
     t.set_defaults(func=cmd_trace)
 
     f = sub.add_parser("figures", help="regenerate the paper's figures (PNG) from the package")

@@ -15,13 +15,10 @@ def plot_branch(dataset, path=None, ax=None, title=None):
     (paper Table 1) of the same constitutive law are drawn for comparison.  Writes ``path``
     (PNG) if given and returns the figure.
     """
-    import shells
     from shells import analytic
+    from shells.laws import law_from_attrs
 
-    law = shells.law_from_name(
-        dataset.attrs["model"], dataset.attrs["alpha"],
-        **{k: dataset.attrs[k] for k in ("shear_to_lame", "shear_ratio", "poisson") if k in dataset.attrs},
-    )
+    law = law_from_attrs(dataset.attrs)
     rho = float(dataset.attrs["capillary_ratio"])
     if ax is None:
         fig, ax = new_axes()
