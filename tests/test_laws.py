@@ -1,19 +1,29 @@
 """Tests of the constitutive laws (shells.laws): reference state, small-strain modulus,
 NumPy/CasADi agreement, limits between laws and input validation."""
 import math
+from dataclasses import dataclass
+from typing import ClassVar
 
 import casadi as ca
+import law_energies as energy
 import numpy as np
 import pytest
 
 from shells.laws import (
+    CLOSED_FORMS,
     LAW_NAMES,
     CompressibleNeoHooke,
     Gibbs,
     Hooke,
+    Law,
     NeoHooke,
+    NoClosedForm,
     NonlinearHooke,
+    ParameterSpec,
+    law_from_attrs,
     law_from_name,
+    parameter,
+    unregister_law,
 )
 
 ALPHAS = (0.05, 0.5, 1.0, 7.0)
@@ -244,3 +254,146 @@ def test_law_from_name_round_trip(law):
                                        ("compressible_neohooke", CompressibleNeoHooke), (" Gibbs ", Gibbs)])
 def test_law_from_name_aliases(alias, cls):
     assert type(law_from_name(alias, 0.5)) is cls
+
+
+# ----------------------------------------------------------------- stresses from the strain energies
+@pytest.mark.parametrize("law", LOCAL_LAWS, ids=ids)
+def test_anisotropic_stresses_from_the_strain_energy(law):
+    # Cauchy tensions (1/lambda_phi) dW/dlambda_s of energies written in tests/law_energies.py
+    # (the geometrically linear dW/de_s for Hooke): a term that vanishes on spheres, e.g.
+    # + 0.3 G (lambda_s - lambda_phi)^2, fails here
+    for ls, lp in [(0.7, 1.3), (1.5, 0.8), (1.0, 1.0), (2.2, 2.9), (0.5, 0.45)]:
+        s, p = law.stresses(ls, lp)
+        es, ep = energy.tensions(law, ls, lp)
+        assert float(s) == pytest.approx(es, rel=1e-10, abs=1e-11 * (1 + law.alpha))
+        assert float(p) == pytest.approx(ep, rel=1e-10, abs=1e-11 * (1 + law.alpha))
+
+
+# ----------------------------------------------------------------- declarations
+def test_shipped_laws_are_registered_with_their_declared_parameters():
+    shipped = ["gibbs", "neo-hooke", "compressible-neo-hooke", "hooke", "nonlinear-hooke"]
+    assert [name for name in LAW_NAMES if name in shipped] == shipped
+    assert CompressibleNeoHooke.parameter_names == ("alpha", "shear_to_lame")
+    assert Hooke.parameter_names == ("alpha", "shear_ratio")
+    assert NonlinearHooke.parameter_names == ("alpha", "poisson")
+    assert Gibbs.parameter_names == NeoHooke.parameter_names == ("alpha",)
+    spec = {p.name: p for p in NonlinearHooke.parameters}["poisson"]
+    assert (spec.default, spec.gt, spec.lt, spec.option) == (0.5, -1.0, 1.0, "--poisson")
+    assert NonlinearHooke(1.0).poisson == 0.5
+    assert {p.name: p.option for p in CompressibleNeoHooke.parameters} == {"alpha": "--alpha", "shear_to_lame": "--shear-to-lame"}
+
+
+def test_parameter_spec_validation_and_messages():
+    spec = ParameterSpec("poisson", 0.5, "2D Poisson ratio", symbol="2D Poisson ratio", gt=-1.0, lt=1.0)
+    assert spec.validate("0.25") == 0.25
+    for bad, text in [(1.0, "in (-1, 1)"), (float("inf"), "in (-1, 1)"), ("x", "must be a number")]:
+        with pytest.raises(ValueError, match=r"poisson \(2D Poisson ratio\) must"):
+            spec.validate(bad)
+        with pytest.raises(ValueError, match=text.replace("(", r"\(").replace(")", r"\)")):
+            spec.validate(bad)
+    assert ParameterSpec("g", 0.0, "", ge=0.0).constraint() == "a finite number >= 0"
+    assert ParameterSpec("g", 1.0, "", le=2.0).constraint() == "a finite number <= 2"
+    assert ParameterSpec("g", 1.0, "", ge=0.0, le=2.0).constraint() == "a finite number in [0, 2]"
+    assert ParameterSpec("g", 1.0, "").constraint() == "a finite number"
+    assert ParameterSpec("shear_ratio", 0.3, "", flag="--mu-over-k").option == "--mu-over-k"
+
+
+def test_law_from_attrs_round_trip_ignores_other_keys():
+    law = NonlinearHooke(2.0, poisson=-0.2)
+    attrs = dict(law.attrs(), capillary_ratio=0.5, shear_to_lame=9.0)  # a key of another law is ignored
+    assert law_from_attrs(attrs) == law
+    with pytest.raises(ValueError, match="alpha"):
+        law_from_attrs({"model": "hooke"})
+
+
+@pytest.fixture
+def scratch_names():
+    """Names registered by a test, removed afterwards."""
+    names = []
+    yield names
+    for name in names:
+        if name in LAW_NAMES:
+            unregister_law(name)
+
+
+def test_a_named_subclass_registers_itself_with_aliases(scratch_names):
+    @dataclass(frozen=True)
+    class Doubled(Law):
+        """Neo-Hooke with doubled shear (for the registry tests)."""
+
+        stiffening: float = parameter(2.0, "shear multiplier", symbol="G'/G", gt=0.0)
+        name: ClassVar[str] = "doubled-neo-hooke"
+        aliases: ClassVar[tuple[str, ...]] = ("dnh",)
+
+        def stress_expr(self, lambda_s, lambda_phi, params, aux=None):
+            shear = params[1] * params[0] / 3.0
+            inv_j3 = 1.0 / (lambda_s * lambda_phi) ** 3
+            return 1.0 + shear * (lambda_s / lambda_phi - inv_j3), 1.0 + shear * (lambda_phi / lambda_s - inv_j3)
+
+    scratch_names.append("doubled-neo-hooke")
+    assert LAW_NAMES["doubled-neo-hooke"] is Doubled
+    law = law_from_name("DNH", 1.5, stiffening=3.0)
+    assert type(law) is Doubled and law.parameter_names == ("alpha", "stiffening")
+    np.testing.assert_array_equal(law.parameter_vector(), [1.5, 3.0])
+    assert law_from_attrs(law.attrs()) == law
+    with pytest.raises(ValueError, match="stiffening"):
+        Doubled(1.0, stiffening=-1.0)
+    with pytest.raises(ValueError, match="bad parameters for model 'doubled-neo-hooke'"):
+        law_from_name("dnh", 1.0, poisson=0.2)
+    # a second law may not take the name or the alias
+    for name, aliases in (("doubled-neo-hooke", ()), ("other", ("dnh",)), ("other", ("neo-hooke",))):
+        with pytest.raises(TypeError, match="already taken"):
+            type("Clash", (Law,), {"name": name, "aliases": aliases, "stress_expr": Doubled.stress_expr})
+    unregister_law("dnh")
+    assert "doubled-neo-hooke" not in LAW_NAMES
+    with pytest.raises(ValueError, match="unknown model"):
+        law_from_name("dnh", 1.0)
+
+
+def test_a_subclass_that_redefines_the_stresses_drops_the_closed_forms():
+    @dataclass(frozen=True)
+    class Stiffer(NeoHooke):  # unnamed: not registered
+        def stress_expr(self, lambda_s, lambda_phi, params, aux=None):
+            return NeoHooke.stress_expr(self, lambda_s, lambda_phi, [2.0 * params[0]], aux)
+
+    law = Stiffer(1.5)
+    assert "stiffer" not in LAW_NAMES and law.name == "neo-hooke"
+    assert not any(law.has_closed_form(q) for q in CLOSED_FORMS)
+    # the generic routes use the new stresses: the law equals NeoHooke(2 alpha)
+    lam = np.array([0.8, 1.0, 1.7])
+    np.testing.assert_allclose(law.sphere_tension(lam), NeoHooke(3.0).sphere_tension(lam), rtol=1e-14)
+    from shells import analytic as an
+
+    assert an.sphere_critical_area_stretch(law) == pytest.approx(an.sphere_critical_area_stretch(NeoHooke(3.0)), rel=1e-12)
+    with pytest.raises(ValueError, match="closed form"):
+        an.sphere_critical_area_stretch(law, "closed")
+    with pytest.raises(NoClosedForm):
+        law.sphere_critical_area_stretch()
+    # a subclass that keeps the stresses keeps them
+    assert type("Same", (NeoHooke,), {}).has_closed_form("sphere_critical_area_stretch")
+
+
+def test_declaration_errors_are_reported():
+    with pytest.raises(TypeError, match="stress_expr"):
+        type("NoStress", (Law,), {"name": "no-stress"})
+    with pytest.raises(TypeError, match="aux_residual and aux_values"):
+        type("NoAux", (Law,), {"name": "no-aux", "n_aux": 1, "stress_expr": NeoHooke.stress_expr})
+    with pytest.raises(TypeError, match="lower-case"):
+        type("BadName", (Law,), {"name": "Bad_Name", "stress_expr": NeoHooke.stress_expr})
+    with pytest.raises(TypeError, match="derived from the fields"):
+        type("ByHand", (NeoHooke,), {"parameter_names": ("alpha", "x")})
+    with pytest.raises(TypeError, match="violates its bounds"):
+        type("BadDefault", (NeoHooke,), {"__annotations__": {"g": "float"}, "g": parameter(-1.0, "", ge=0.0)})
+
+    class Undecorated(NeoHooke):  # forgot @dataclass: the parameter is not a field
+        g: float = parameter(0.5, "", ge=0.0)
+
+    with pytest.raises(TypeError, match="@dataclass"):
+        Undecorated(1.0)
+
+    @dataclass(frozen=True)
+    class Undeclared(NeoHooke):  # a plain field is not in parameter_vector
+        g: float = 0.5
+
+    with pytest.raises(TypeError, match="parameter"):
+        Undeclared(1.0)
