@@ -54,3 +54,32 @@ def test_figures_command_writes_the_analytic_figures(tmp_path, capsys):
     assert main(["figures", "--out", str(tmp_path), "--only", "fig3,fig4"]) == 0
     assert (tmp_path / "fig3.png").stat().st_size > 10_000 and (tmp_path / "fig4.png").exists()
     assert main(["figures", "--out", str(tmp_path), "--only", "fig99"]) != 0
+
+
+def test_law_flags_come_from_the_laws_and_apply_only_to_their_model(capsys):
+    from droploon.cli import build_parser
+    from shells.laws import LAW_NAMES
+
+    parser = build_parser()
+    sub = parser._subparsers._group_actions[0].choices["solve"]
+    model = next(a for a in sub._actions if a.dest == "model")
+    assert set(model.choices) == set(LAW_NAMES) and model.default == "neo-hooke"
+    flags = {opt for a in sub._actions for opt in a.option_strings}
+    assert {"--shear-to-lame", "--poisson", "--shear-ratio", "--alpha", "--rho"} <= flags
+    for argv, owner in [(["--shear-to-lame", "0.1"], "compressible-neo-hooke"), (["--poisson", "0.5"], "nonlinear-hooke"),
+                        (["--model", "gibbs", "--shear-ratio", "0.5"], "hooke")]:
+        assert main(["solve", "--alpha", "1", "--area-stretch", "1.2"] + argv) == 2
+        err = capsys.readouterr().err
+        assert "does not apply to --model" in err and owner in err
+
+
+def test_law_flags_reach_the_law(capsys):
+    # the flag changes the answer and its default is the law's default
+    base = ["solve", "--alpha", "2", "--rho", "0.5", "--area-stretch", "1.5"]
+    outputs = {}
+    for extra in ([], ["--shear-to-lame", "0.1"], ["--shear-to-lame", "0.8"]):
+        assert main(base + ["--model", "compressible-neo-hooke"] + extra) == 0
+        outputs[tuple(extra)] = capsys.readouterr().out.splitlines()[0]
+    assert outputs[()] == outputs[("--shear-to-lame", "0.1")] != outputs[("--shear-to-lame", "0.8")]
+    assert main(base + ["--model", "nonlinear-hooke", "--poisson", "1.5"]) == 2
+    assert "poisson (2D Poisson ratio) must be" in capsys.readouterr().err
