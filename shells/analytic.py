@@ -299,7 +299,7 @@ def _numeric_max(law: Law, rho: float, lower: float, method: str) -> float:
         # a strict maximum: above the neighbouring grid points by more than rounding (this
         # rejects sign changes of h that are rounding noise of a constant pressure, e.g.
         # Hooke with alpha = 1/2, where DeltaP = 1 identically)
-        neighbours = _pressure_any(law, rho, xs[[max(i - 1, 0), min(i + 2, xs.size - 1)]])
+        neighbours = _pressure_any(law, rho, xs[np.array([max(int(i) - 1, 0), min(int(i) + 2, xs.size - 1)])])
         if p - float(np.max(neighbours)) <= 64.0 * np.finfo(float).eps * abs(p):
             continue
         if p > best_p:
