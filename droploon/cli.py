@@ -62,7 +62,10 @@ def add_law_arguments(parser: argparse.ArgumentParser) -> None:
     """
     group = parser.add_argument_group("law parameters", "each applies only to the models named in its help")
     for flag, users in _law_options().items():
-        text = "; ".join(f"{spec.description} (--model {model}, default: {spec.default:g})" for model, spec in users)
+        text = "; ".join(
+            f"{spec.description} (--model {model}, " + ("required)" if spec.default is None else f"default: {spec.default:g})")
+            for model, spec in users
+        )
         try:
             group.add_argument(flag, dest=_dest(flag), type=float, default=None, help=text)
         except argparse.ArgumentError as exc:

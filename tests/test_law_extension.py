@@ -79,7 +79,9 @@ def test_analytic_sphere_functions_by_the_numerical_fallback(MooneyRivlin, alpha
     roots = np.roots([2 * c2, 1 + 2 * c1, 0.0, -2 * c2, -2 * c1])
     xc = max(r.real for r in roots if abs(r.imag) < 1e-12 and 0 < r.real < 1)
     assert an.sphere_critical_area_stretch(law) == pytest.approx(xc, rel=1e-12)
-    # the pressure grows like 2 C2 sqrt(lambda_A) for large stretches: no global maximum
+    # the pressure grows like 2 C2 sqrt(lambda_A) for large stretches: no global maximum, hence
+    # nan by the documented convention of sphere_max_pressure_area_stretch (for alpha = 0.3 and
+    # 2 there is a local maximum before the pressure rises again; it is not reported)
     assert math.isnan(an.sphere_max_pressure_area_stretch(law))
     x = np.array([0.5, 1.0, 3.0])
     np.testing.assert_allclose(an.sphere_pressure(law, x), (1 + 2 * c1 * (1 - x ** -3) + 2 * c2 * (x - x ** -2)) / np.sqrt(x), rtol=1e-13)
