@@ -309,14 +309,18 @@ class Law:
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
-        if "parameter_names" in cls.__dict__ or "parameters" in cls.__dict__:
-            raise TypeError(
-                f"{cls.__qualname__}: parameter_names and parameters are derived from the fields declared with "
-                "shells.laws.parameter(...); do not set them"
-            )
+        stated = cls.__dict__.get("parameter_names")
+        if "parameters" in cls.__dict__:
+            raise TypeError(f"{cls.__qualname__}: parameters are declared as fields with shells.laws.parameter(...)")
         cls._own_parameters = _own_parameters(cls)
         cls.parameters = _all_parameters(cls)
         cls.parameter_names = tuple(p.name for p in cls.parameters)
+        if stated is not None and tuple(stated) != cls.parameter_names:
+            raise TypeError(
+                f"{cls.__qualname__}: parameter_names {tuple(stated)} differ from the fields declared with "
+                f"shells.laws.parameter(...) {cls.parameter_names}; declare each parameter with parameter() "
+                "(parameter_names is derived from them)"
+            )
         if any(k in cls.__dict__ for k in ("stress_expr", "tension", "aux_residual", "aux_values")):
             # the stresses are redefined here: closed forms inherited from a parent no longer apply
             for hook in CLOSED_FORMS:

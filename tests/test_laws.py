@@ -380,8 +380,9 @@ def test_declaration_errors_are_reported():
         type("NoAux", (Law,), {"name": "no-aux", "n_aux": 1, "stress_expr": NeoHooke.stress_expr})
     with pytest.raises(TypeError, match="lower-case"):
         type("BadName", (Law,), {"name": "Bad_Name", "stress_expr": NeoHooke.stress_expr})
-    with pytest.raises(TypeError, match="derived from the fields"):
+    with pytest.raises(TypeError, match="declare each parameter with parameter"):
         type("ByHand", (NeoHooke,), {"parameter_names": ("alpha", "x")})
+    assert type("Redundant", (NeoHooke,), {"parameter_names": ("alpha",)}).parameter_names == ("alpha",)
     with pytest.raises(TypeError, match="violates its bounds"):
         type("BadDefault", (NeoHooke,), {"__annotations__": {"g": "float"}, "g": parameter(-1.0, "", ge=0.0)})
 
