@@ -50,7 +50,7 @@ def sector_guess(bvp, law, rho: float, nodes: np.ndarray, area_stretch: float) -
     states = {"r": r - ref["r"][0], "z": z - ref["z"][0], "psi": psi - ref["psi"][0]}
     end = {"r": 0.0, "z": radius * (1.0 - np.cos(end_psi)) - (1.0 - np.cos(length)), "psi": end_psi - length}
     if not law.local:  # a uniform tension: the exact sector
-        tension = 1.0 + law.alpha * np.log(area_stretch)
+        tension = float(law.tension(area_stretch))
         return _pack(bvp, states, end, {}, {"pressure": tension / radius, "tension": tension, "lambda_s": lambda_s})
     # local law: tensions from the law at the guessed stretches (lambda_phi -> lambda_s at the apex)
     with np.errstate(invalid="ignore", divide="ignore"):

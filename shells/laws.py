@@ -300,6 +300,8 @@ class Law:
     local: ClassVar[bool] = True
     #: number of extra algebraic unknowns per collocation point (e.g. C33 for finite G/Lambda)
     n_aux: ClassVar[int] = 0
+    #: names of the auxiliary unknowns in the shape model (default aux0, aux1, ...)
+    aux_names: ClassVar[tuple[str, ...]] = ()
     #: the declared parameters (alpha first), built from the parameter() fields
     parameters: ClassVar[tuple[ParameterSpec, ...]] = ()
     #: names of the numeric parameters, in the order of :meth:`parameter_vector`
@@ -555,6 +557,7 @@ class CompressibleNeoHooke(Law):
     name: ClassVar[str] = "compressible-neo-hooke"
     aliases: ClassVar[tuple[str, ...]] = ("compressible-neohooke",)
     n_aux: ClassVar[int] = 1
+    aux_names: ClassVar[tuple[str, ...]] = ("c33",)
 
     @staticmethod
     def skin_shear(alpha, g):

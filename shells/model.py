@@ -139,8 +139,8 @@ class UniformTension:
 
 def aux_names(law: Law) -> Tuple[str, ...]:
     """Names of the law's auxiliary algebraic unknowns (declared by the law, else aux0, aux1, ...)."""
-    names = getattr(law, "aux_names", None)
-    return tuple(names) if names is not None else tuple(f"aux{k}" for k in range(law.n_aux))
+    names = tuple(law.aux_names)
+    return names if len(names) == law.n_aux else tuple(f"aux{k}" for k in range(law.n_aux))
 
 
 def _interface(law: Law) -> Any:
