@@ -14,6 +14,25 @@ def _positive(text: str) -> float:
     return value
 
 
+def _pressure_stop(text: str) -> float:
+    value = _positive(text)
+    if value >= 1.0:
+        raise argparse.ArgumentTypeError(
+            f"must lie in (0, 1): deflation starts at the reference pressure DeltaP_hat = 1, got {text!r}")
+    return value
+
+
+def _output_path(text: str) -> str:
+    """A file path that can be written (checked before any computation)."""
+    from shells.io import check_writable
+
+    try:
+        check_writable(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
+
+
 def _ratio(text: str) -> float:
     value = float(text)
     if not (0.0 < value < 1.0):
@@ -116,7 +135,9 @@ def cmd_solve(args) -> int:
     print(sol.summary())
     print(f"estimated error in DeltaP_hat: {sol.error_estimate:.2e}")
     if args.out:
-        sol.profile.to_netcdf(args.out)
+        from shells.io import write_netcdf
+
+        write_netcdf(sol.profile, args.out)
         print(f"profile written to {args.out}")
     return 0
 
@@ -140,13 +161,20 @@ def cmd_trace(args) -> int:
     )
     print(result.summary())
     print(f"total time {time.perf_counter() - started:.2f} s")
-    result.dataset.to_netcdf(args.out)
+    from shells.io import write_netcdf
+
+    write_netcdf(result.dataset, args.out)
     print(f"branch written to {args.out}")
     if args.plot:
         from figures import plot_branch
 
         plot_branch(result.dataset, args.plot)
         print(f"plot written to {args.plot}")
+    incomplete = result.incomplete_ends()
+    if incomplete:
+        for name, reason in incomplete.items():
+            print(f"droploon: warning: the {name} stopped short of its requested end: {reason}", file=sys.stderr)
+        return 3
     return 0
 
 
@@ -186,7 +214,7 @@ def build_parser() -> argparse.ArgumentParser:
     group.add_argument("--pressure", type=float, help="DeltaP_hat = DeltaP R0 / (2 gamma0)")
     p.add_argument("--intervals", type=int, default=16, help="mesh intervals (default: 16)")
     p.add_argument("--degree", type=int, default=4, help="collocation degree (default: 4)")
-    p.add_argument("--out", help="write the profile (xarray/netCDF) to this file")
+    p.add_argument("--out", type=_output_path, help="write the profile (xarray/netCDF) to this file")
     add_law_arguments(p)
     p.set_defaults(func=cmd_solve)
 
@@ -201,12 +229,12 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--stretch-max", type=_positive, default=4.0, help="end of inflation, lambda_A (default: 4)")
     t.add_argument("--no-deflate", action="store_true", help="do not trace the deflation branch")
     t.add_argument("--stretch-values", type=_stretch_list, help="comma-separated lambda_A values inserted as exact points")
-    t.add_argument("--pressure-stop", type=_positive, default=1e-6, help="deflation ends at this DeltaP_hat (default: 1e-6)")
+    t.add_argument("--pressure-stop", type=_pressure_stop, default=1e-6, help="deflation ends at this DeltaP_hat in (0, 1) (default: 1e-6)")
     t.add_argument("--tol", type=_positive, default=1e-8, help="tolerance on the error estimate of DeltaP_hat (default: 1e-8)")
     t.add_argument("--intervals", type=int, default=16, help="starting number of mesh intervals (default: 16)")
     t.add_argument("--degree", type=int, default=4, help="collocation degree (default: 4)")
-    t.add_argument("--out", default="branch.nc", help="output netCDF file (default: branch.nc)")
-    t.add_argument("--plot", help="write a plot of DeltaP_hat(lambda_A) to this PNG file")
+    t.add_argument("--out", type=_output_path, default="branch.nc", help="output netCDF file (default: branch.nc)")
+    t.add_argument("--plot", type=_output_path, help="write a plot of DeltaP_hat(lambda_A) to this PNG file")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     add_law_arguments(t)
     t.set_defaults(func=cmd_trace)
@@ -219,11 +247,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """Run the command line; exit codes: 0 done, 2 bad input or failure, 3 a branch stopped short."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (ValueError, RuntimeError) as exc:
+    except (ValueError, RuntimeError, OSError) as exc:
         print(f"droploon: error: {exc}", file=sys.stderr)
         return 2
 

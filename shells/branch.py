@@ -319,6 +319,17 @@ class Trace:
         labels = self.dataset["special"].values
         return [(str(lbl), float(self.dataset.area_stretch[i]), float(self.dataset.pressure[i])) for i, lbl in enumerate(labels) if lbl]
 
+    #: stop reasons that end a branch where it was asked to end (the target, a stop event, a bound)
+    COMPLETE_STOPS = ("parameter_bound", "event", "target_reached")
+
+    def incomplete_ends(self) -> dict:
+        """{'inflation'/'deflation': 'reason (message)'} for the branches that stopped short of their end."""
+        out = {}
+        for name, branch in (("inflation", self.inflation), ("deflation", self.deflation)):
+            if branch is not None and str(branch.stop_reason) not in self.COMPLETE_STOPS:
+                out[name] = f"{branch.stop_reason} ({branch.stop_message})"
+        return out
+
     def summary(self) -> str:
         ds = self.dataset
         lines = [
