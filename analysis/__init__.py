@@ -1,4 +1,11 @@
-"""analysis: post-processing of droploon solutions and branches (anisotropy, decay length, Q)."""
+"""analysis: post-processing of droploon solutions and branch datasets.
+
+Leaf modules (NumPy/xarray only, never import ``shells``; ``shells`` may import them):
+``anisotropy`` (mean anisotropy, spreads, lambda_s^cap, s0*, Q), ``critical`` (the
+critical-stretch extrapolation), ``stability`` (volume/pressure-control stability flags).
+"""
+from __future__ import annotations
+
 from .anisotropy import (  # noqa: F401
     anisotropy_dataset,
     anisotropy_parameter,
@@ -7,3 +14,5 @@ from .anisotropy import (  # noqa: F401
     rim_stretch,
     stretch_spread,
 )
+from .critical import critical_extrapolation  # noqa: F401
+from .stability import Stability, pressure_volume_slope, stability_flags  # noqa: F401

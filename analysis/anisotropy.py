@@ -2,7 +2,8 @@
 
 All functions take profile variables over the undeformed arclength s0 (NumPy arrays, or the
 ``s0`` dimension of an xarray object) and return plain numbers; :func:`anisotropy_dataset`
-applies them to every point of a branch dataset.
+applies them to every point of a branch dataset.  Leaf module (NumPy/xarray only; never
+imports ``shells``).
 """
 from __future__ import annotations
 
@@ -35,9 +36,14 @@ def stretch_spread(stretch, s0) -> float:
     return float(np.sqrt(_trapezoid_mean((np.asarray(stretch) - mean) ** 2, s0)))
 
 
-def rim_stretch(lambda_s) -> float:
-    """lambda_s^cap: the meridional stretch at the capillary (= max lambda_s/lambda_phi there, lambda_phi = 1)."""
-    return float(np.asarray(lambda_s)[-1])
+def rim_stretch(lambda_s):
+    """lambda_s^cap: the meridional stretch at the capillary (= max lambda_s/lambda_phi there, lambda_phi = 1).
+
+    The capillary is the last value along s0 (the profile runs from the apex, s0 = 0, to the
+    rim, s0 = L0): a float for one profile, an array for profiles stacked along leading axes.
+    """
+    cap = np.asarray(lambda_s, dtype=float)[..., -1]
+    return float(cap) if cap.ndim == 0 else cap
 
 
 def decay_length(lambda_s, lambda_phi, s0, points: int = 5) -> float:

@@ -6,6 +6,9 @@ import json
 import numpy as np
 import xarray as xr
 
+from analysis.critical import critical_extrapolation
+from analysis.stability import pressure_volume_slope, stability_flags
+
 from .mesh import graded_mesh
 from .profile import PROFILE_DESCRIPTIONS, PROFILE_UNITS, profile_on_grid
 
@@ -60,23 +63,6 @@ def _derivatives(problems, point):
     return float(jac[2] @ t_u), float(jac[1] @ t_u)
 
 
-def critical_extrapolation(pressures, areas, area_errors):
-    """lambda_A at DeltaP_hat = 0 from points near it: quadratic (or linear) extrapolation in DeltaP_hat.
-
-    Returns (value, error estimate): the error is the difference between the extrapolations
-    of the two highest degrees plus the largest discretisation error of the points used.
-    """
-    order = np.argsort(pressures)
-    p, a = np.asarray(pressures)[order][:3], np.asarray(areas)[order][:3]
-    if len(p) < 2:
-        return float("nan"), float("nan")
-    linear = np.polyval(np.polyfit(p[:2], a[:2], 1), 0.0)
-    if len(p) >= 3:
-        quadratic = np.polyval(np.polyfit(p, a, 2), 0.0)
-        return float(quadratic), float(abs(quadratic - linear) + np.max(area_errors))
-    return float(linear), float(abs(a[0] - linear) + np.max(area_errors))
-
-
 def branch_dataset(scene, settings, problems, branches: dict) -> xr.Dataset:
     from ._version import __version__
 
@@ -95,11 +81,9 @@ def branch_dataset(scene, settings, problems, branches: dict) -> xr.Dataset:
     intervals = np.array([pt.callback_values.get("intervals", len(problems.nodes(pt.theta)) - 1) for _, _, pt in ordered], dtype=int)
     vol_sign = np.array([pt.det_sign_monitors.get("volume_stretch", 0) for _, _, pt in ordered])
     derivs = np.array([_derivatives(problems, pt) for _, _, pt in ordered])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        stiffness = derivs[:, 0] / derivs[:, 1]  # dDeltaP_hat / d(V/V0) along the branch
+    stiffness = pressure_volume_slope(derivs[:, 0], derivs[:, 1])  # dDeltaP_hat / d(V/V0) along the branch
     reference_index = next(i for i, (name, idx, _) in enumerate(ordered) if name == "inflation" and idx == 0)
-    stable_volume = vol_sign == vol_sign[reference_index]
-    stable_pressure = stable_volume & (stiffness > 0)
+    stable_volume, stable_pressure = stability_flags(vol_sign, derivs[:, 0], derivs[:, 1], reference_index)
     labels = []
     for i, (_, _, pt) in enumerate(ordered):
         lo = pressure[max(i - 1, 0)]
