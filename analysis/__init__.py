@@ -2,7 +2,8 @@
 
 Leaf modules (NumPy/xarray only, never import ``shells``; ``shells`` may import them):
 ``anisotropy`` (mean anisotropy, spreads, lambda_s^cap, s0*, Q), ``critical`` (the
-critical-stretch extrapolation), ``stability`` (volume/pressure-control stability flags).
+critical-stretch extrapolation), ``stability`` (volume/pressure-control stability flags),
+``scalings`` (saturation of lambda_s^cap across branches, power-law fits).
 """
 from __future__ import annotations
 
@@ -15,4 +16,5 @@ from .anisotropy import (  # noqa: F401
     stretch_spread,
 )
 from .critical import critical_extrapolation  # noqa: F401
+from .scalings import SaturationPoint, power_law_fit, saturation, saturation_point  # noqa: F401
 from .stability import Stability, pressure_volume_slope, stability_flags  # noqa: F401

@@ -21,14 +21,17 @@ from analysis import (
     critical_extrapolation,
     decay_length,
     mean_anisotropy,
+    power_law_fit,
     pressure_volume_slope,
     rim_stretch,
+    saturation,
+    saturation_point,
     stability_flags,
     stretch_spread,
 )
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-LEAF_MODULES = ("anisotropy", "critical", "stability")
+LEAF_MODULES = ("anisotropy", "critical", "stability", "scalings")
 L0 = 1.3  # an undeformed contour length (units R0)
 
 
@@ -206,6 +209,66 @@ def test_pressure_control_needs_the_pressure_to_rise_with_the_volume():
     dv_ds = np.array([1.0, 1.0, -1.0, -1.0])  # along the branch V may go either way: only the ratio counts
     np.testing.assert_array_equal(stability_flags(sign, dp_ds, dv_ds, 0).pressure_control, [True, False, False, True])
     np.testing.assert_array_equal(pressure_volume_slope(dp_ds, dv_ds), [1.0, -1.0, -1.0, 1.0])
+
+
+# --- saturation of lambda_s^cap ----------------------------------------------------------------
+
+def _rise_and_fall(top, area):
+    """lambda_s^cap rising linearly from 1 (lambda_A = 1) to ``top`` (lambda_A = 5), then falling by 10 % of the rise."""
+    rise = 1.0 + (top - 1.0) * (area - 1.0) / 4.0
+    fall = top - 0.1 * (top - 1.0) * (area - 5.0) / 5.0
+    return np.where(area <= 5.0, rise, fall)
+
+
+def test_saturation_point_of_a_curve_with_a_maximum():
+    area = np.linspace(1.0, 10.0, 91)
+    cap = _rise_and_fall(2.0, area)
+    point = saturation_point(area, cap)
+    assert point.value == pytest.approx(2.0, abs=1e-14)
+    assert point.area_stretch == pytest.approx(5.0, abs=1e-14)
+    assert point.dagger == pytest.approx(1.0 + 4.0 * (0.95 * 2.0 - 1.0), abs=1e-12)  # 4.6 on the rising line
+    assert point.kind == "maximum"
+    assert saturation_point(area, cap, fraction=0.5).dagger == pytest.approx(1.0, abs=1e-12)  # 0.5 * 2 = 1 at lambda_A = 1
+
+
+def test_saturation_point_of_a_curve_still_rising_and_with_gaps():
+    area = np.linspace(1.0, 4.0, 31)
+    cap = 1.0 + 0.2 * (area - 1.0)
+    cap[7] = np.nan  # a failed point is ignored
+    point = saturation_point(area, cap)
+    assert point.kind == "end" and point.value == pytest.approx(1.6) and point.area_stretch == 4.0
+    assert point.dagger == pytest.approx(1.0 + (0.95 * 1.6 - 1.0) / 0.2, abs=1e-12)
+
+
+def test_power_law_fit_recovers_an_exact_power_law():
+    rho = np.array([0.05, 0.1, 0.2, 0.5, 0.9])
+    prefactor, exponent = power_law_fit(rho, 1.47 * rho ** (-1 / 3))
+    assert prefactor == pytest.approx(1.47, rel=1e-12) and exponent == pytest.approx(-1 / 3, rel=1e-12)
+
+
+def test_saturation_across_branches():
+    area = np.linspace(1.0, 10.0, 91)
+    rhos = (0.1, 0.5, 0.9)
+    datasets = []
+    for alpha in (2.0, 10.0):
+        for rho in rhos:
+            if alpha == 2.0 and rho == 0.9:
+                continue  # a branch not given: nan
+            top = 1.47 * rho ** (-1 / 3) * (1.001 if alpha == 2.0 else 1.0)
+            datasets.append(xr.Dataset({"rim_lambda_s": ("point", _rise_and_fall(top, area))},
+                                       coords={"area_stretch": ("point", area)}, attrs={"alpha": alpha, "capillary_ratio": rho}))
+    sat = saturation(datasets)
+    assert sat.lambda_s_cap_saturation.dims == ("alpha", "capillary_ratio")
+    np.testing.assert_allclose(sat.lambda_s_cap_saturation.sel(alpha=10.0), 1.47 * np.array(rhos) ** (-1 / 3), rtol=1e-14)
+    assert np.isnan(float(sat.lambda_s_cap_saturation.sel(alpha=2.0, capillary_ratio=0.9)))
+    assert str(sat.saturation_kind.sel(alpha=10.0, capillary_ratio=0.5).item()) == "maximum"
+    np.testing.assert_allclose(sat.saturation_area_stretch.sel(alpha=10.0), 5.0)
+    top = 1.47 * 0.5 ** (-1 / 3)
+    assert float(sat.dagger_area_stretch.sel(alpha=10.0, capillary_ratio=0.5)) == pytest.approx(1 + 4 * (0.95 * top - 1) / (top - 1), abs=1e-12)
+    assert float(sat.fit_prefactor.sel(alpha=10.0)) == pytest.approx(1.47, rel=1e-12)
+    assert float(sat.fit_exponent.sel(alpha=10.0)) == pytest.approx(-1 / 3, rel=1e-12)
+    assert float(sat.fit_prefactor.sel(alpha=2.0)) == pytest.approx(1.47 * 1.001, rel=1e-12)  # fitted over the two rho given
+    np.testing.assert_allclose(sat.paper_saturation, 1.47 * np.array(rhos) ** (-1 / 3), rtol=1e-15)
 
 
 # --- the layering rule (docs/architecture.md) --------------------------------------------------
