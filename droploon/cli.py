@@ -146,7 +146,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.set_defaults(func=cmd_trace)
 
-    f = sub.add_parser("figures", help="regenerate the paper's figures (PNG) from the package")
+    f = sub.add_parser("figures", help="regenerate the paper's figures from the package (PNG, and the data of each as netCDF beside it)")
     f.add_argument("--out", default="figures", help="output directory (default: figures)")
     f.add_argument("--only", help="comma-separated subset, e.g. fig3,fig6 (default: all)")
     f.set_defaults(func=cmd_figures)

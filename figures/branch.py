@@ -12,16 +12,13 @@ def plot_branch(dataset, path=None, ax=None, title=None):
     """Draw DeltaP_hat(lambda_A) of a branch dataset with its special points marked.
 
     The spherical-sector approximation (paper Eq. PressureDefNeedle) and the free-sphere law
-    (paper Table 1) of the same constitutive law are drawn for comparison.  Writes ``path``
+    (paper Table 1) of the same constitutive law are drawn for comparison
+    (:func:`analysis.paper.branch_formulas`).  Writes ``path``
     (PNG) if given and returns the figure.
     """
-    import shells
-    from shells import analytic
+    from analysis.paper import branch_formulas
 
-    law = shells.law_from_name(
-        dataset.attrs["model"], dataset.attrs["alpha"],
-        **{k: dataset.attrs[k] for k in ("shear_to_lame", "shear_ratio", "poisson") if k in dataset.attrs},
-    )
+    formulas = branch_formulas(dataset)
     rho = float(dataset.attrs["capillary_ratio"])
     if ax is None:
         fig, ax = new_axes()
@@ -29,9 +26,9 @@ def plot_branch(dataset, path=None, ax=None, title=None):
         fig = ax.figure
     area = dataset.area_stretch.values
     ax.plot(area, dataset.pressure.values, "-", color="tab:blue", lw=2, label="shape equations (droploon)")
-    grid = np.linspace(max(area.min(), analytic.flat_disc_area_stretch(rho) * 1.001), area.max(), 400)
-    ax.plot(grid, analytic.sector_pressure(law, rho, grid), "--", color="tab:green", label="spherical sector (Eq. PressureDefNeedle)")
-    ax.plot(grid, analytic.sphere_pressure(law, grid), ":", color="gray", label="sphere (Table 1)")
+    grid = formulas.area_stretch.values
+    ax.plot(grid, formulas.sector_pressure.values, "--", color="tab:green", label="spherical sector (Eq. PressureDefNeedle)")
+    ax.plot(grid, formulas.sphere_pressure.values, ":", color="gray", label="sphere (Table 1)")
     for label in np.unique([s for s in dataset.special.values if s]):
         marker = SPECIAL_MARKERS.get(label)
         if marker is None:
@@ -40,7 +37,7 @@ def plot_branch(dataset, path=None, ax=None, title=None):
         ax.plot(area[idx], dataset.pressure.values[idx], marker[0], color=marker[1], ms=9, label=marker[2], zorder=5)
     ax.set_xlabel(AREA_LABEL)
     ax.set_ylabel(PRESSURE_LABEL)
-    ax.set_title(title or f"{law.name}, $\\alpha$ = {law.alpha:g}, $R_n/R_0$ = {rho:g}")
+    ax.set_title(title or f"{formulas.attrs['model']}, $\\alpha$ = {formulas.attrs['alpha']:g}, $R_n/R_0$ = {rho:g}")
     ax.legend(fontsize=8, loc="best")
     if path is not None:
         fig.savefig(path, dpi=130)

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+import analysis
 from analysis import (
     anisotropy_dataset,
     anisotropy_parameter,
@@ -32,6 +33,7 @@ from analysis import (
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 LEAF_MODULES = ("anisotropy", "critical", "stability", "scalings")
+STUDY_MODULES = ("paper",)
 L0 = 1.3  # an undeformed contour length (units R0)
 
 
@@ -290,7 +292,23 @@ def test_leaf_modules_never_import_the_solvers(module):
     assert not _imports(ROOT / "analysis" / f"{module}.py", top_level_only=False) & {"shells", "continuation", "figures", "droploon"}
 
 
-def test_importing_analysis_loads_no_solver():
-    code = "import sys, analysis; print('shells' in sys.modules)"
+@pytest.mark.parametrize("module", STUDY_MODULES)
+def test_study_modules_import_the_solvers_only_inside_functions(module):
+    assert "shells" not in _imports(ROOT / "analysis" / f"{module}.py", top_level_only=True)
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "figures").glob("*.py")), ids=lambda p: p.name)
+def test_figures_never_import_the_solvers(path):
+    assert not _imports(path, top_level_only=False) & {"shells", "continuation"}
+
+
+def test_importing_analysis_and_figures_loads_no_solver():
+    code = "import sys, analysis, figures, figures.paper; assert analysis.paper.FIGURE_DATA; print('shells' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_study_modules_are_loaded_on_access_only():
+    assert analysis.paper.__name__ == "analysis.paper"
+    with pytest.raises(AttributeError):
+        analysis.no_such_thing
