@@ -76,7 +76,7 @@ def anisotropy_parameter(decay, lambda_s_cap, area_stretch) -> float:
 def anisotropy_dataset(branch: xr.Dataset) -> xr.Dataset:
     """Anisotropy measures at every point of a branch dataset (dimension ``point``)."""
     s0 = branch.s0.values
-    out = {name: [] for name in ("mean_anisotropy", "std_lambda_s", "std_lambda_phi", "rim_lambda_s", "decay_length", "Q")}
+    out: dict[str, list] = {name: [] for name in ("mean_anisotropy", "std_lambda_s", "std_lambda_phi", "rim_lambda_s", "decay_length", "Q")}
     for i in range(branch.sizes["point"]):
         ls, lp = branch.lambda_s.values[i], branch.lambda_phi.values[i]
         decay = decay_length(ls, lp, s0)

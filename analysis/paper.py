@@ -141,7 +141,7 @@ def fig4_data(alphas=None) -> xr.Dataset:
     from shells import analytic
 
     alphas = np.logspace(-2, 2, 200) if alphas is None else np.asarray(alphas, dtype=float)
-    values = {"critical_area_stretch": [], "max_pressure_area_stretch": [], "max_pressure": []}
+    values: dict[str, list] = {"critical_area_stretch": [], "max_pressure_area_stretch": [], "max_pressure": []}
     for cls in (shells.Gibbs, shells.NeoHooke, shells.Hooke):
         laws = [cls(alpha=a) for a in alphas]
         values["critical_area_stretch"].append([analytic.sphere_critical_area_stretch(law) for law in laws])
@@ -209,8 +209,9 @@ def fig8_data(rhos=(0.1, 0.5, 0.9), stretches=(1.5, 3.0, 10.0), alpha: float = 1
     """
     import shells
 
-    fields = {name: [] for name in ("s0", "lambda_s", "lambda_phi", "s", "anisotropy")}
-    decay, length = [], []
+    fields: dict[str, list] = {name: [] for name in ("s0", "lambda_s", "lambda_phi", "s", "anisotropy")}
+    decay: list[float] = []
+    length: list[float] = []
     for rho in rhos:
         scene = shells.Scene(shells.NeoHooke(alpha=alpha), rho)
         length.append(scene.reference.length)
@@ -224,7 +225,7 @@ def fig8_data(rhos=(0.1, 0.5, 0.9), stretches=(1.5, 3.0, 10.0), alpha: float = 1
     long_names = {"s0": "undeformed arclength from the apex (units R0)", "lambda_s": "meridional stretch",
                   "lambda_phi": "azimuthal stretch", "s": "deformed arclength from the apex (units R0)",
                   "anisotropy": "lambda_s/lambda_phi - 1"}
-    data = {name: (dims, _stack(v).reshape(len(rhos), len(stretches), -1), {"long_name": long_names[name]}) for name, v in fields.items()}
+    data: dict[str, tuple] = {name: (dims, _stack(v).reshape(len(rhos), len(stretches), -1), {"long_name": long_names[name]}) for name, v in fields.items()}
     data["decay_length"] = (dims[:2], np.reshape(decay, (len(rhos), len(stretches))), {"long_name": "s0*, decay length of the anisotropy at the capillary (units R0)"})
     data["reference_length"] = ("capillary_ratio", np.array(length), {"long_name": "L0, undeformed contour length (units R0)"})
     coords = {**_coords(rhos=rhos), "area_stretch": ("area_stretch", np.asarray(stretches, dtype=float), {"long_name": "lambda_A = A/A0"})}
@@ -244,9 +245,9 @@ def fig9_data(rhos=(0.05, 0.1, 0.2, 0.5, 0.9), stretch_max: float = 30.0, alpha:
         ds = shells.trace(shells.Scene(shells.NeoHooke(alpha=alpha), rho), stretch_max=stretch_max, deflate=False,
                           profile_points=profile_points).dataset
         anisotropy[(alpha, rho)] = anisotropy_dataset(ds)
-    data = _branch_grid({k: v.reset_coords("area_stretch") for k, v in anisotropy.items()}, (alpha,), rhos,
-                        ("area_stretch", "mean_anisotropy", "rim_lambda_s", "decay_length", "Q"))
-    data = xr.Dataset(data, coords=_coords((alpha,), rhos)).isel(alpha=0, drop=True)
+    stacked = _branch_grid({k: v.reset_coords("area_stretch") for k, v in anisotropy.items()}, (alpha,), rhos,
+                           ("area_stretch", "mean_anisotropy", "rim_lambda_s", "decay_length", "Q"))
+    data = xr.Dataset(stacked, coords=_coords((alpha,), rhos)).isel(alpha=0, drop=True)
     sat = saturation(anisotropy.values()).isel(alpha=0, drop=True).sel(capillary_ratio=list(rhos))
     data = data.merge(sat.drop_vars(["fit_prefactor", "fit_exponent"]))
     data.attrs = _attrs("fig9", model="neo-hooke", alpha=float(alpha), saturation_fraction=sat.attrs["saturation_fraction"],

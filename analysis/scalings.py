@@ -94,7 +94,7 @@ def saturation(anisotropy, fraction: float = 0.95) -> xr.Dataset:
         if np.count_nonzero(ok) >= 2:
             prefactor[i], exponent[i] = power_law_fit(np.array(rhos)[ok], fields["value"][i][ok])
     dims = ("alpha", "capillary_ratio")
-    rho = np.array(rhos)
+    rho_values = np.array(rhos)
     return xr.Dataset(
         {
             "lambda_s_cap_saturation": (dims, fields["value"], {"long_name": "saturation value of lambda_s^cap (largest over the branch)", "units": "1"}),
@@ -103,9 +103,9 @@ def saturation(anisotropy, fraction: float = 0.95) -> xr.Dataset:
             "saturation_kind": (dims, kind, {"long_name": "'maximum' inside the branch or 'end' of the branch (still rising)"}),
             "fit_prefactor": ("alpha", prefactor, {"long_name": "C of the least-squares fit lambda_s^cap = C rho^beta over rho"}),
             "fit_exponent": ("alpha", exponent, {"long_name": "beta of the least-squares fit lambda_s^cap = C rho^beta over rho"}),
-            "paper_saturation": ("capillary_ratio", PAPER_PREFACTOR * rho ** PAPER_EXPONENT, {"long_name": "paper Eq. maximal_anisotropy: 1.47 rho^(-1/3)"}),
+            "paper_saturation": ("capillary_ratio", PAPER_PREFACTOR * rho_values ** PAPER_EXPONENT, {"long_name": "paper Eq. maximal_anisotropy: 1.47 rho^(-1/3)"}),
         },
         coords={"alpha": ("alpha", np.array(alphas), {"long_name": "elastocapillary number"}),
-                "capillary_ratio": ("capillary_ratio", rho, {"long_name": "Rn/R0"})},
+                "capillary_ratio": ("capillary_ratio", rho_values, {"long_name": "Rn/R0"})},
         attrs={"saturation_fraction": fraction},
     )
