@@ -2,7 +2,8 @@
 
 All functions take profile variables over the undeformed arclength s0 (NumPy arrays, or the
 ``s0`` dimension of an xarray object) and return plain numbers; :func:`anisotropy_dataset`
-applies them to every point of a branch dataset.
+applies them to every point of a branch dataset.  Leaf module (NumPy/xarray only; never
+imports ``shells``).
 """
 from __future__ import annotations
 
@@ -35,9 +36,14 @@ def stretch_spread(stretch, s0) -> float:
     return float(np.sqrt(_trapezoid_mean((np.asarray(stretch) - mean) ** 2, s0)))
 
 
-def rim_stretch(lambda_s) -> float:
-    """lambda_s^cap: the meridional stretch at the capillary (= max lambda_s/lambda_phi there, lambda_phi = 1)."""
-    return float(np.asarray(lambda_s)[-1])
+def rim_stretch(lambda_s):
+    """lambda_s^cap: the meridional stretch at the capillary (= max lambda_s/lambda_phi there, lambda_phi = 1).
+
+    The capillary is the last value along s0 (the profile runs from the apex, s0 = 0, to the
+    rim, s0 = L0): a float for one profile, an array for profiles stacked along leading axes.
+    """
+    cap = np.asarray(lambda_s, dtype=float)[..., -1]
+    return float(cap) if cap.ndim == 0 else cap
 
 
 def decay_length(lambda_s, lambda_phi, s0, points: int = 5) -> float:
@@ -70,7 +76,7 @@ def anisotropy_parameter(decay, lambda_s_cap, area_stretch) -> float:
 def anisotropy_dataset(branch: xr.Dataset) -> xr.Dataset:
     """Anisotropy measures at every point of a branch dataset (dimension ``point``)."""
     s0 = branch.s0.values
-    out = {name: [] for name in ("mean_anisotropy", "std_lambda_s", "std_lambda_phi", "rim_lambda_s", "decay_length", "Q")}
+    out: dict[str, list] = {name: [] for name in ("mean_anisotropy", "std_lambda_s", "std_lambda_phi", "rim_lambda_s", "decay_length", "Q")}
     for i in range(branch.sizes["point"]):
         ls, lp = branch.lambda_s.values[i], branch.lambda_phi.values[i]
         decay = decay_length(ls, lp, s0)
