@@ -82,16 +82,20 @@ def branch_dataset(scene, settings, problems, branches: dict) -> xr.Dataset:
     step = np.array([pt.step_size for _, _, pt in ordered])
     intervals = np.array([pt.callback_values.get("intervals", len(problems.nodes(pt.theta)) - 1) for _, _, pt in ordered], dtype=int)
     vol_sign = np.array([pt.det_sign_monitors.get("volume_stretch", 0) for _, _, pt in ordered])
-    derivs = np.array([_derivatives(problems, pt) for _, _, pt in ordered])
+    derivs = np.array([_derivatives(problems, pt) for _, _, pt in ordered], dtype=float).reshape(n, 2)
     stiffness = pressure_volume_slope(derivs[:, 0], derivs[:, 1])  # dDeltaP_hat / d(V/V0) along the branch
-    reference_index = next(i for i, (name, idx, _) in enumerate(ordered) if name == "inflation" and idx == 0)
-    stable_volume, stable_pressure = stability_flags(vol_sign, derivs[:, 0], derivs[:, 1], reference_index)
+    reference_index = next((i for i, (name, idx, _) in enumerate(ordered) if name == "inflation" and idx == 0), None)
+    if reference_index is None:  # no point at all (the start failed): nothing is known to be stable
+        stable_volume = stable_pressure = np.zeros(n, dtype=bool)
+    else:
+        stable_volume, stable_pressure = stability_flags(vol_sign, derivs[:, 0], derivs[:, 1], reference_index)
     labels = []
     for i, (_, _, pt) in enumerate(ordered):
         lo = pressure[max(i - 1, 0)]
         hi = pressure[min(i + 1, n - 1)]
         labels.append(_label(pt, (lo, hi)))
-    labels[reference_index] = labels[reference_index] or "reference"
+    if reference_index is not None:
+        labels[reference_index] = labels[reference_index] or "reference"
     branch_name = np.array([name for name, _, _ in ordered])
 
     # profiles on a common s0 grid (graded towards the rim)
