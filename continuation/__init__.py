@@ -7,11 +7,27 @@ Newton corrector and adaptive steps, and locates folds (w.r.t. p and w.r.t. moni
 branch points, user events, targets and parameter bounds.  The result is a :class:`Branch`
 that always carries a :class:`StopReason`.
 
+Public contract
+---------------
+Everything in ``__all__`` is the public API (what ``shells`` and users may rely on).
+
+Linear algebra for structured solvers
+    the factorisation protocol (:class:`LinearSolver` factories returning a
+    :class:`Factorization`, optionally a :class:`TransposableFactorization`), the SuperLU
+    helpers (:func:`superlu_factorize`, :func:`superlu_solve`, :func:`lu_determinant_sign`,
+    :func:`permutation_parity`), :class:`BorderedAssembler` / :class:`BorderedLU`, and
+    :func:`sparse_jacobian` (CasADi Jacobians with a few dense rows).
+Errors
+    :class:`DroploonError` (base of all), :class:`SingularMatrixError` (a RuntimeError),
+    :class:`InvalidInputError` and :class:`InvalidOptionError` (ValueErrors).
+
 Modules
 -------
 problem      Problem (CasADi AD once per problem), Linearization
 options      ContinuationOptions (validated)
-linalg       sparse LU, determinant sign, bordered assembly
+errors       DroploonError and the engine's errors
+linalg       factorisation protocol, sparse LU, determinant sign, bordered assembly
+sparse_ad    sparse_jacobian
 metric       weighted arclength inner product
 newton       natural and bordered Newton solvers
 predictor    tangent and predictor
@@ -23,11 +39,24 @@ palc         the main loop, :func:`continuation`
 natural      :func:`natural_continuation`
 results      Branch, BranchPoint, SpecialPoint, StopReason
 """
+from .errors import DroploonError, InvalidInputError, InvalidOptionError, SingularMatrixError
+from .linalg import (
+    BorderedAssembler,
+    BorderedLU,
+    Factorization,
+    LinearSolver,
+    TransposableFactorization,
+    lu_determinant_sign,
+    permutation_parity,
+    superlu_factorize,
+    superlu_solve,
+)
 from .natural import natural_continuation
 from .options import ContinuationOptions
 from .palc import continuation
 from .problem import Problem
 from .results import Branch, BranchPoint, SpecialPoint, StopContinuation, StopReason
+from .sparse_ad import sparse_jacobian
 
 __all__ = [
     "Problem",
@@ -39,4 +68,20 @@ __all__ = [
     "SpecialPoint",
     "StopReason",
     "StopContinuation",
+    # linear algebra for structured solvers
+    "Factorization",
+    "TransposableFactorization",
+    "LinearSolver",
+    "BorderedAssembler",
+    "BorderedLU",
+    "superlu_factorize",
+    "superlu_solve",
+    "lu_determinant_sign",
+    "permutation_parity",
+    "sparse_jacobian",
+    # errors
+    "DroploonError",
+    "SingularMatrixError",
+    "InvalidInputError",
+    "InvalidOptionError",
 ]

@@ -1,6 +1,6 @@
 """Scalar constraints g(u, p) = 0 that close the square system {F = 0, g = 0}.
 
-A constraint is any object with a method
+A constraint is any object with a method (the :class:`Constraint` protocol)
 
     evaluate(problem, theta, u, p, linearization) -> (value, gradient)
 
@@ -11,19 +11,34 @@ functions of :mod:`continuation.fold`.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Protocol, Tuple
+
 import numpy as np
 
-__all__ = ["ArclengthConstraint", "ParameterValue", "ScalarValue"]
+from ._typing import ArrayLike, FloatArray
+
+if TYPE_CHECKING:
+    from .problem import Linearization, Problem
+
+__all__ = ["Constraint", "ArclengthConstraint", "ParameterValue", "ScalarValue"]
+
+
+class Constraint(Protocol):
+    """A scalar equation g(u, p) = 0 closing {F = 0, g = 0} (see the module docstring)."""
+
+    def evaluate(self, problem: Problem, theta: FloatArray, u: FloatArray, p: float,
+                 linearization: Linearization) -> Tuple[float, FloatArray]: ...
 
 
 class ArclengthConstraint:
     """Pseudo-arclength equation ``row . (x - x_predicted) = 0`` (row = W tangent)."""
 
-    def __init__(self, row: np.ndarray, x_predicted: np.ndarray):
-        self.row = np.asarray(row, dtype=float)
-        self.x_predicted = np.asarray(x_predicted, dtype=float)
+    def __init__(self, row: ArrayLike, x_predicted: ArrayLike):
+        self.row: FloatArray = np.asarray(row, dtype=float)
+        self.x_predicted: FloatArray = np.asarray(x_predicted, dtype=float)
 
-    def evaluate(self, problem, theta, u, p, linearization):
+    def evaluate(self, problem: Problem, theta: FloatArray, u: FloatArray, p: float,
+                 linearization: Linearization) -> Tuple[float, FloatArray]:
         n = self.row.size - 1
         value = float(np.dot(self.row[:n], u - self.x_predicted[:n]) + self.row[n] * (p - self.x_predicted[n]))
         return value, self.row
@@ -35,7 +50,8 @@ class ParameterValue:
     def __init__(self, value: float):
         self.value = float(value)
 
-    def evaluate(self, problem, theta, u, p, linearization):
+    def evaluate(self, problem: Problem, theta: FloatArray, u: FloatArray, p: float,
+                 linearization: Linearization) -> Tuple[float, FloatArray]:
         gradient = np.zeros(problem.n + 1)
         gradient[-1] = 1.0
         return float(p - self.value), gradient
@@ -56,7 +72,8 @@ class ScalarValue:
     def __init__(self, kind: str, key: str, offset: float = 0.0):
         self.kind, self.key, self.offset = kind, key, float(offset)
 
-    def evaluate(self, problem, theta, u, p, linearization):
+    def evaluate(self, problem: Problem, theta: FloatArray, u: FloatArray, p: float,
+                 linearization: Linearization) -> Tuple[float, FloatArray]:
         values, gradients = problem.scalar_values_and_gradients(u, p, theta)
         index = problem.scalar_index(self.kind, self.key)
         return float(values[index] - self.offset), gradients[index]

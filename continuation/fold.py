@@ -20,16 +20,24 @@ Both update the borders to the latest normalised null vectors after each evaluat
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Dict, Optional, Tuple
+
 import numpy as np
+
+from ._typing import ArrayLike, FloatArray
+
+if TYPE_CHECKING:
+    from .problem import Linearization, Problem
 
 __all__ = ["FoldTestFunction", "MonitorFoldTestFunction"]
 
 
-def _unit(vector: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+def _unit(vector: FloatArray, fallback: FloatArray) -> FloatArray:
     norm = float(np.linalg.norm(vector))
     if not np.isfinite(norm) or norm == 0.0:
         return fallback
-    return vector / norm
+    unit: FloatArray = vector / norm
+    return unit
 
 
 class FoldTestFunction:
@@ -45,14 +53,16 @@ class FoldTestFunction:
         splu column ordering.
     """
 
-    def __init__(self, b: np.ndarray, c: np.ndarray, permc_spec: str = "COLAMD"):
-        self.c = _unit(np.asarray(c, dtype=float), np.ones(len(c)) / np.sqrt(len(c)))
-        self.b = _unit(np.asarray(b, dtype=float), self.c)
+    def __init__(self, b: ArrayLike, c: ArrayLike, permc_spec: str = "COLAMD"):
+        c = np.asarray(c, dtype=float)
+        self.c: FloatArray = _unit(c, np.ones(len(c)) / np.sqrt(len(c)))
+        self.b: FloatArray = _unit(np.asarray(b, dtype=float), self.c)
         self.permc_spec = permc_spec
-        self.null_vector = None
-        self.left_null_vector = None
+        self.null_vector: Optional[FloatArray] = None
+        self.left_null_vector: Optional[FloatArray] = None
 
-    def evaluate(self, problem, theta, u, p, linearization):
+    def evaluate(self, problem: Problem, theta: FloatArray, u: FloatArray, p: float,
+                 linearization: Linearization) -> Tuple[float, FloatArray]:
         n = problem.n
         lu = problem.factorize(linearization.jacobian_values, self.b, self.c, 0.0, self.permc_spec)
         unit = np.zeros(n + 1)
@@ -65,7 +75,7 @@ class FoldTestFunction:
         self.c, self.b = self.null_vector, self.left_null_vector
         return g, gradient
 
-    def extra(self) -> dict:
+    def extra(self) -> Dict[str, Optional[FloatArray]]:
         """Null vectors found at the last evaluation (recorded with the special point)."""
         return {"null_vector": self.null_vector, "left_null_vector": self.left_null_vector}
 
@@ -85,15 +95,17 @@ class MonitorFoldTestFunction:
         splu column ordering.
     """
 
-    def __init__(self, key: str, b: np.ndarray, c: np.ndarray, permc_spec: str = "COLAMD"):
+    def __init__(self, key: str, b: ArrayLike, c: ArrayLike, permc_spec: str = "COLAMD"):
         self.key = key
-        self.c = _unit(np.asarray(c, dtype=float), np.ones(len(c)) / np.sqrt(len(c)))
-        self.b = _unit(np.asarray(b, dtype=float), self.c)
+        c = np.asarray(c, dtype=float)
+        self.c: FloatArray = _unit(c, np.ones(len(c)) / np.sqrt(len(c)))
+        self.b: FloatArray = _unit(np.asarray(b, dtype=float), self.c)
         self.permc_spec = permc_spec
-        self.null_vector = None
-        self.left_null_vector = None
+        self.null_vector: Optional[FloatArray] = None
+        self.left_null_vector: Optional[FloatArray] = None
 
-    def evaluate(self, problem, theta, u, p, linearization):
+    def evaluate(self, problem: Problem, theta: FloatArray, u: FloatArray, p: float,
+                 linearization: Linearization) -> Tuple[float, FloatArray]:
         n = problem.n
         _, gradients = problem.scalar_values_and_gradients(u, p, theta)
         m_x = gradients[problem.scalar_index("monitor", self.key)]
@@ -113,6 +125,6 @@ class MonitorFoldTestFunction:
         self.c, self.b = self.null_vector, self.left_null_vector
         return g, gradient
 
-    def extra(self) -> dict:
+    def extra(self) -> Dict[str, Optional[FloatArray]]:
         """Null vectors (of the extended Jacobian) found at the last evaluation."""
         return {"null_vector": self.null_vector, "left_null_vector": self.left_null_vector}

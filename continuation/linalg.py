@@ -14,22 +14,42 @@ pivoting does not select them early (which would fill the factors densely); solv
 refined once and checked by their backward error, with an unscaled refactorisation as a
 fallback (:class:`BorderedLU`).
 
+The factorisation protocol
+--------------------------
 A problem may supply its own structured solver (``Problem(linear_solver=...)``, e.g. the
-static condensation of collocation Jacobians); :class:`CustomFactorization` adapts its
-factorisations to the interface used by the engine (``solve(rhs, transpose=False)``,
-``determinant_sign()``), with SuperLU as the fallback for transposed solves.
+static condensation of collocation Jacobians).  It is a :class:`LinearSolver`: a callable
+
+    linear_solver(jacobian_values, border_columns, border_rows, corner) -> Factorization
+
+(borders all ``None`` for J alone) returning a :class:`Factorization` (``solve(rhs)``,
+``determinant_sign()``, optionally ``solve_transposed(rhs)``: a
+:class:`TransposableFactorization`).  :class:`CustomFactorization` adapts it to the
+interface the engine uses internally, :class:`EngineFactorization`
+(``solve(rhs, transpose=False)``, ``determinant_sign()``), with SuperLU as the fallback for
+transposed solves.  Singular matrices raise :class:`SingularMatrixError`.
 """
 from __future__ import annotations
+
+from typing import Any, Callable, Dict, Optional, Protocol, cast, runtime_checkable
 
 import numpy as np
 import scipy.sparse as sparse
 import scipy.sparse.linalg as sparse_linalg
 
+from ._typing import ArrayLike, FloatArray, IntArray
+from .errors import InvalidInputError, SingularMatrixError
+
 __all__ = [
     "SingularMatrixError",
+    "Factorization",
+    "TransposableFactorization",
+    "LinearSolver",
+    "EngineFactorization",
     "BorderedAssembler",
     "BorderedLU",
     "border_row_scales",
+    "superlu_factorize",
+    "superlu_solve",
     "factorize",
     "solve",
     "permutation_parity",
@@ -39,12 +59,61 @@ __all__ = [
     "jacobian_product",
 ]
 
+#: SuperLU factors (``scipy.sparse.linalg.SuperLU``; scipy is untyped)
+SuperLU = Any
 
-class SingularMatrixError(RuntimeError):
-    """Raised by :func:`factorize` and :func:`solve` when a matrix is (numerically) singular."""
+
+@runtime_checkable
+class Factorization(Protocol):
+    """What a :class:`LinearSolver` returns: the factors of a (bordered) matrix M.
+
+    ``solve(rhs)`` returns x with M x = rhs (rhs and x of length n + k);
+    ``determinant_sign()`` returns the sign (+1, -1, or 0) of det M.  Both may raise
+    :class:`SingularMatrixError` (or :class:`numpy.linalg.LinAlgError`).
+    """
+
+    def solve(self, rhs: FloatArray) -> FloatArray: ...
+
+    def determinant_sign(self) -> int: ...
 
 
-def factorize(matrix: sparse.csc_matrix, permc_spec: str = "COLAMD"):
+@runtime_checkable
+class TransposableFactorization(Factorization, Protocol):
+    """A :class:`Factorization` that also solves M^T x = rhs (used to locate folds).
+
+    Without ``solve_transposed`` the engine refactorises M with SuperLU for transposed solves.
+    """
+
+    def solve_transposed(self, rhs: FloatArray) -> FloatArray: ...
+
+
+class LinearSolver(Protocol):
+    """A structured factorisation of J_u and of the engine's bordered matrices.
+
+    Called as ``linear_solver(jacobian_values, border_columns, border_rows, corner)`` with the
+    nonzeros of J_u in the order of :attr:`continuation.Problem.jacobian_pattern` and dense
+    borders of shapes (n, k), (k, n), (k, k) (all ``None`` for J_u alone, k = 0).  Returns a
+    :class:`Factorization` of ``[[J_u, C], [R, D]]``; raises :class:`SingularMatrixError` for
+    a singular matrix.
+    """
+
+    def __call__(self, jacobian_values: FloatArray, border_columns: Optional[FloatArray],
+                 border_rows: Optional[FloatArray], corner: Optional[FloatArray]) -> Factorization: ...
+
+
+class EngineFactorization(Protocol):
+    """The factorisations the engine works with (:meth:`continuation.Problem.factorize`).
+
+    ``solve(rhs, transpose=False)`` solves M x = rhs (or M^T x = rhs) and raises
+    :class:`SingularMatrixError` for non-finite results; ``determinant_sign()`` is sign det M.
+    """
+
+    def solve(self, rhs: FloatArray, transpose: bool = False) -> FloatArray: ...
+
+    def determinant_sign(self) -> int: ...
+
+
+def superlu_factorize(matrix: sparse.csc_matrix, permc_spec: str = "COLAMD") -> SuperLU:
     """Sparse LU factorisation with :func:`scipy.sparse.linalg.splu`.
 
     Parameters
@@ -72,21 +141,26 @@ def factorize(matrix: sparse.csc_matrix, permc_spec: str = "COLAMD"):
         raise SingularMatrixError(str(error)) from error
 
 
-def solve(lu, rhs: np.ndarray, transpose: bool = False) -> np.ndarray:
-    """Solve with LU factors (``A x = rhs`` or ``A^T x = rhs``); non-finite results raise.
+def superlu_solve(lu: SuperLU, rhs: ArrayLike, transpose: bool = False) -> FloatArray:
+    """Solve with SuperLU factors (``A x = rhs`` or ``A^T x = rhs``); non-finite results raise.
 
     Raises
     ------
     SingularMatrixError
         If the solution is not finite (numerically singular matrix).
     """
-    solution = lu.solve(np.ascontiguousarray(rhs, dtype=float), trans="T" if transpose else "N")
+    solution: FloatArray = lu.solve(np.ascontiguousarray(rhs, dtype=float), trans="T" if transpose else "N")
     if not np.all(np.isfinite(solution)):
         raise SingularMatrixError("linear solve produced non-finite values")
     return solution
 
 
-def permutation_parity(permutation: np.ndarray) -> int:
+#: short names used inside the engine (and by earlier callers)
+factorize = superlu_factorize
+solve = superlu_solve
+
+
+def permutation_parity(permutation: ArrayLike) -> int:
     """Sign (+1 or -1) of a permutation given as an index array.
 
     The number of cycles is counted without a Python loop over the entries: pointer
@@ -109,7 +183,7 @@ def permutation_parity(permutation: np.ndarray) -> int:
     return 1 if (size - n_cycles) % 2 == 0 else -1
 
 
-def lu_determinant_sign(lu) -> int:
+def lu_determinant_sign(lu: SuperLU) -> int:
     """Sign of det(A) from SuperLU factors ``Pr A Pc = L U`` (L has a unit diagonal).
 
     Returns
@@ -125,7 +199,7 @@ def lu_determinant_sign(lu) -> int:
     return sign * permutation_parity(lu.perm_r) * permutation_parity(lu.perm_c)
 
 
-def border_row_scales(j_values: np.ndarray, row_border: np.ndarray, n: int) -> np.ndarray:
+def border_row_scales(j_values: FloatArray, row_border: FloatArray, n: int) -> FloatArray:
     """Powers of two (<= 1) by which the dense border rows are scaled before the LU.
 
     With partial pivoting SuperLU would otherwise pick a dense border row as pivot early (its
@@ -165,20 +239,22 @@ class BorderedLU:
     backward_tol : float
     """
 
-    def __init__(self, scaled_matrix: sparse.csc_matrix, row_scales: np.ndarray, n: int,
+    def __init__(self, scaled_matrix: sparse.csc_matrix, row_scales: FloatArray, n: int,
                  permc_spec: str = "COLAMD", backward_tol: float = 1e-11):
         self.matrix = scaled_matrix
         self.permc_spec = permc_spec
         self.backward_tol = backward_tol
-        self.scales = np.concatenate([np.ones(n), row_scales])
+        self.scales: FloatArray = np.concatenate([np.ones(n), row_scales])
         self.rescaled = bool(np.any(row_scales != 1.0))
-        self.lu = factorize(scaled_matrix, permc_spec)
-        self._norms = {}
+        self.lu: SuperLU = factorize(scaled_matrix, permc_spec)
+        self._norms: Dict[bool, float] = {}
 
-    def _unscaled_product(self, x: np.ndarray, transpose: bool) -> np.ndarray:
+    def _unscaled_product(self, x: FloatArray, transpose: bool) -> FloatArray:
         if transpose:  # M^T x = Ms^T S^-1 x
-            return self.matrix.T @ (x / self.scales)
-        return (self.matrix @ x) / self.scales
+            product: FloatArray = self.matrix.T @ (x / self.scales)
+            return product
+        scaled: FloatArray = (self.matrix @ x) / self.scales
+        return scaled
 
     def _unscaled_norm(self, transpose: bool) -> float:
         """Infinity norm of M (or M^T), from the CSC data without forming M."""
@@ -191,12 +267,12 @@ class BorderedLU:
             self._norms[transpose] = float(np.max(sums)) if sums.size else 0.0
         return self._norms[transpose]
 
-    def _solve_once(self, rhs: np.ndarray, transpose: bool) -> np.ndarray:
+    def _solve_once(self, rhs: FloatArray, transpose: bool) -> FloatArray:
         if transpose:  # M^T = Ms^T S^-1
             return self.scales * solve(self.lu, rhs, transpose=True)
         return solve(self.lu, self.scales * rhs)
 
-    def solve(self, rhs: np.ndarray, transpose: bool = False) -> np.ndarray:
+    def solve(self, rhs: ArrayLike, transpose: bool = False) -> FloatArray:
         """``M x = rhs`` (or ``M^T x = rhs``).
 
         Raises
@@ -239,7 +315,7 @@ class BorderedAssembler:
         Number of border rows/columns (0 gives ``J`` itself).
     """
 
-    def __init__(self, n: int, rows: np.ndarray, colind: np.ndarray, k: int):
+    def __init__(self, n: int, rows: ArrayLike, colind: ArrayLike, k: int):
         rows = np.asarray(rows, dtype=np.int32)
         colind = np.asarray(colind, dtype=np.int64)
         self.n, self.k = int(n), int(k)
@@ -247,22 +323,22 @@ class BorderedAssembler:
         counts = np.diff(colind)
         nnz = rows.size
         column_sizes = np.concatenate([counts + self.k, np.full(self.k, size, dtype=np.int64)])
-        self.indptr = np.concatenate([[0], np.cumsum(column_sizes)]).astype(np.int32)
+        self.indptr: IntArray = np.concatenate([[0], np.cumsum(column_sizes)]).astype(np.int32)
         column_of_entry = np.repeat(np.arange(self.n), counts)
         #: positions of the nonzeros of J in the bordered data array
-        self.j_positions = self.indptr[column_of_entry] + (np.arange(nnz) - colind[column_of_entry])
+        self.j_positions: IntArray = self.indptr[column_of_entry] + (np.arange(nnz) - colind[column_of_entry])
         #: positions of the border rows (k x n) in the bordered data array
-        self.r_positions = (self.indptr[:self.n] + counts)[None, :] + np.arange(self.k)[:, None]
+        self.r_positions: IntArray = (self.indptr[:self.n] + counts)[None, :] + np.arange(self.k)[:, None]
         self.c_start = int(self.indptr[self.n])
         indices = np.empty(self.indptr[-1], dtype=np.int32)
         indices[self.j_positions] = rows
         indices[self.r_positions] = (self.n + np.arange(self.k))[:, None]
         indices[self.c_start:] = np.tile(np.arange(size, dtype=np.int32), self.k)
-        self.indices = indices
+        self.indices: IntArray = indices
         self.shape = (size, size)
 
-    def assemble(self, j_values: np.ndarray, column_border=None, row_border=None,
-                 corner=None) -> sparse.csc_matrix:
+    def assemble(self, j_values: FloatArray, column_border: Optional[ArrayLike] = None,
+                 row_border: Optional[ArrayLike] = None, corner: Optional[ArrayLike] = None) -> sparse.csc_matrix:
         """Return the bordered matrix.
 
         Parameters
@@ -276,6 +352,8 @@ class BorderedAssembler:
         data = np.empty(self.indptr[-1], dtype=float)
         data[self.j_positions] = j_values
         if self.k:
+            if column_border is None or row_border is None or corner is None:
+                raise InvalidInputError(f"BorderedAssembler.assemble: the borders are required for k={self.k}")
             n, k = self.n, self.k
             data[self.r_positions] = np.reshape(row_border, (k, n))
             block = np.empty((n + k, k))
@@ -284,8 +362,8 @@ class BorderedAssembler:
             data[self.c_start:] = block.ravel(order="F")
         return sparse.csc_matrix((data, self.indices, self.indptr), shape=self.shape)
 
-    def factorize(self, j_values: np.ndarray, column_border, row_border, corner,
-                  permc_spec: str = "COLAMD") -> BorderedLU:
+    def factorize(self, j_values: FloatArray, column_border: ArrayLike, row_border: ArrayLike,
+                  corner: ArrayLike, permc_spec: str = "COLAMD") -> BorderedLU:
         """Assemble with scaled border rows and factorise.
 
         Raises
@@ -293,10 +371,10 @@ class BorderedAssembler:
         SingularMatrixError
         """
         n, k = self.n, self.k
-        row_border = np.reshape(np.asarray(row_border, dtype=float), (k, n))
-        corner = np.reshape(np.asarray(corner, dtype=float), (k, k))
-        scales = border_row_scales(j_values, row_border, n)
-        matrix = self.assemble(j_values, column_border, scales[:, None] * row_border, scales[:, None] * corner)
+        rows = np.reshape(np.asarray(row_border, dtype=float), (k, n))
+        block = np.reshape(np.asarray(corner, dtype=float), (k, k))
+        scales = border_row_scales(j_values, rows, n)
+        matrix = self.assemble(j_values, column_border, scales[:, None] * rows, scales[:, None] * block)
         return BorderedLU(matrix, scales, n, permc_spec)
 
 
@@ -304,9 +382,9 @@ class PlainLU:
     """SuperLU factors of J itself with the interface of :class:`BorderedLU`."""
 
     def __init__(self, matrix: sparse.csc_matrix, permc_spec: str = "COLAMD"):
-        self.lu = factorize(matrix, permc_spec)
+        self.lu: SuperLU = factorize(matrix, permc_spec)
 
-    def solve(self, rhs: np.ndarray, transpose: bool = False) -> np.ndarray:
+    def solve(self, rhs: ArrayLike, transpose: bool = False) -> FloatArray:
         return solve(self.lu, rhs, transpose)
 
     def determinant_sign(self) -> int:
@@ -314,7 +392,7 @@ class PlainLU:
 
 
 class CustomFactorization:
-    """Adapter of a factorisation returned by a problem's ``linear_solver`` factory.
+    """Adapter of a :class:`Factorization` returned by a problem's ``linear_solver`` factory.
 
     The wrapped object provides ``solve(rhs)`` and ``determinant_sign()`` and optionally
     ``solve_transposed(rhs)``; without the latter, transposed solves refactorise the matrix
@@ -322,12 +400,12 @@ class CustomFactorization:
     ``numpy.linalg.LinAlgError`` raise :class:`SingularMatrixError`.
     """
 
-    def __init__(self, factorization, fallback):
+    def __init__(self, factorization: Factorization, fallback: Callable[[], EngineFactorization]):
         self.factorization = factorization
         self._fallback = fallback
-        self._superlu = None
+        self._superlu: Optional[EngineFactorization] = None
 
-    def solve(self, rhs: np.ndarray, transpose: bool = False) -> np.ndarray:
+    def solve(self, rhs: FloatArray, transpose: bool = False) -> FloatArray:
         try:
             if transpose:
                 if hasattr(self.factorization, "solve_transposed"):
@@ -349,7 +427,8 @@ class CustomFactorization:
         return int(self.factorization.determinant_sign())
 
 
-def jacobian_product(rows: np.ndarray, columns: np.ndarray, values: np.ndarray, vector: np.ndarray,
-                     n: int) -> np.ndarray:
+def jacobian_product(rows: IntArray, columns: IntArray, values: FloatArray, vector: FloatArray,
+                     n: int) -> FloatArray:
     """J v from the nonzeros of J (``rows``, ``columns``: coordinates of every nonzero)."""
-    return np.bincount(rows, weights=values * vector[columns], minlength=n)
+    # (numpy's stub types a weighted bincount as integer; it is float64)
+    return cast(FloatArray, np.bincount(rows, weights=values * vector[columns], minlength=n))

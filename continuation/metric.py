@@ -1,7 +1,11 @@
 """The weighted inner product that defines the arclength (Keller's theta-weighting)."""
 from __future__ import annotations
 
+from typing import Optional, Union
+
 import numpy as np
+
+from ._typing import ArrayLike, FloatArray
 
 __all__ = ["ArclengthMetric"]
 
@@ -21,26 +25,28 @@ class ArclengthMetric:
         Weight of the parameter.
     """
 
-    def __init__(self, n: int, u_weights=None, p_weight: float = 1.0):
+    def __init__(self, n: int, u_weights: Optional[Union[float, ArrayLike]] = None, p_weight: float = 1.0):
         self.n = int(n)
         if u_weights is None or (np.ndim(u_weights) == 1 and np.size(u_weights) != self.n):
             weights = np.full(self.n, 1.0 / self.n)
         else:
             weights = np.broadcast_to(np.asarray(u_weights, dtype=float), (self.n,)).copy()
-        self.weights = np.append(weights, float(p_weight))
+        self.weights: FloatArray = np.append(weights, float(p_weight))
 
-    def dot(self, a: np.ndarray, b: np.ndarray) -> float:
+    def dot(self, a: FloatArray, b: FloatArray) -> float:
         """Weighted inner product of two vectors of length n + 1."""
         return float(np.dot(self.weights * a, b))
 
-    def norm(self, a: np.ndarray) -> float:
+    def norm(self, a: FloatArray) -> float:
         """Weighted norm of a vector of length n + 1."""
         return float(np.sqrt(max(self.dot(a, a), 0.0)))
 
-    def normalize(self, a: np.ndarray) -> np.ndarray:
+    def normalize(self, a: FloatArray) -> FloatArray:
         """``a / norm(a)``."""
-        return a / self.norm(a)
+        normalized: FloatArray = a / self.norm(a)
+        return normalized
 
-    def row(self, tangent: np.ndarray) -> np.ndarray:
+    def row(self, tangent: FloatArray) -> FloatArray:
         """The linear form ``x -> <tangent, x>`` as a row vector (W tangent)."""
-        return self.weights * tangent
+        row: FloatArray = self.weights * tangent
+        return row

@@ -19,7 +19,10 @@ from typing import Optional
 
 import numpy as np
 
-from .linalg import SingularMatrixError
+from ._typing import ArrayLike, FloatArray
+from .constraints import Constraint
+from .errors import SingularMatrixError
+from .linalg import EngineFactorization
 from .problem import Linearization, Problem
 
 __all__ = ["NewtonResult", "natural_newton", "bordered_newton"]
@@ -40,7 +43,7 @@ class NewtonResult:
         max|F| at the returned point.
     step_norm : float
         max|dx| of the last update.
-    linearization : Linearization or None
+    linearization : Linearization
         F, J_u, F_p at the returned point (reused for the tangent).
     singular : bool
         True when the failure was a singular linear system (non-finite residuals are not).
@@ -48,24 +51,24 @@ class NewtonResult:
         Human-readable outcome.
     constraint_value : float
         Value of the scalar constraint at the returned point (bordered solver only).
-    factorization : object or None
+    factorization : EngineFactorization or None
         Bordered solver: the factorisation of the last iteration's matrix
         [[F_u, F_p], [g_x^T]] (at the point before the last update), which the tangent at a
         converged point can reuse; ``factorization_row`` is the g_x it was built with.
     """
 
     converged: bool
-    u: np.ndarray
+    u: FloatArray
     p: float
     iterations: int
     residual_norm: float
     step_norm: float
-    linearization: Optional[Linearization]
+    linearization: Linearization
     singular: bool = False
     message: str = ""
     constraint_value: float = 0.0
-    factorization: object = None
-    factorization_row: Optional[np.ndarray] = None
+    factorization: Optional[EngineFactorization] = None
+    factorization_row: Optional[FloatArray] = None
 
 
 def _at_rounding_floor(residual_norm: float, step_norm: float, tol: float, step_tol: float) -> bool:
@@ -74,14 +77,14 @@ def _at_rounding_floor(residual_norm: float, step_norm: float, tol: float, step_
     return step_norm <= 1e-2 * step_tol and residual_norm <= 1e3 * tol
 
 
-def _max_norm(vector: np.ndarray) -> float:
+def _max_norm(vector: FloatArray) -> float:
     if vector.size == 0:
         return 0.0
     value = float(np.max(np.abs(vector)))
     return value if np.isfinite(value) else np.inf
 
 
-def natural_newton(problem: Problem, u0: np.ndarray, p: float, theta: np.ndarray, *, tol: float,
+def natural_newton(problem: Problem, u0: ArrayLike, p: float, theta: FloatArray, *, tol: float,
                    step_tol: float, max_iter: int, permc_spec: str = "COLAMD") -> NewtonResult:
     """Solve F(u, p) = 0 for u at fixed p.
 
@@ -133,7 +136,7 @@ def natural_newton(problem: Problem, u0: np.ndarray, p: float, theta: np.ndarray
                                  f"{linearization.residual_norm:.3e}, last |du|_max={step_norm:.3e})"))
 
 
-def bordered_newton(problem: Problem, u0: np.ndarray, p0: float, theta: np.ndarray, constraint, *,
+def bordered_newton(problem: Problem, u0: ArrayLike, p0: float, theta: FloatArray, constraint: Constraint, *,
                     tol: float, step_tol: float, max_iter: int,
                     permc_spec: str = "COLAMD", chord: bool = False) -> NewtonResult:
     """Solve {F(u, p) = 0, g(u, p) = 0} for x = (u, p) by Newton on the bordered system.
@@ -145,7 +148,7 @@ def bordered_newton(problem: Problem, u0: np.ndarray, p0: float, theta: np.ndarr
         Initial guess (e.g. the predictor).
     theta : array
         Fixed parameters (already validated).
-    constraint : object
+    constraint : Constraint
         Provides ``evaluate(problem, theta, u, p, linearization) -> (g, grad_x g)``, see
         :mod:`continuation.constraints` and :mod:`continuation.fold`.
     tol, step_tol : float
@@ -170,7 +173,8 @@ def bordered_newton(problem: Problem, u0: np.ndarray, p0: float, theta: np.ndarr
     step_norm = np.inf
     refactorise = True
     value = np.nan
-    lu, lu_row = None, None
+    lu: Optional[EngineFactorization] = None
+    lu_row: Optional[FloatArray] = None
     for iteration in range(max_iter + 1):
         residual_norm = linearization.residual_norm
         if not linearization.is_finite():
@@ -191,9 +195,8 @@ def bordered_newton(problem: Problem, u0: np.ndarray, p0: float, theta: np.ndarr
                                 factorization=lu, factorization_row=lu_row)
         if iteration == max_iter:
             break
-        reuse = chord and lu is not None and not refactorise
         try:
-            if not reuse:
+            if lu is None or not chord or refactorise:
                 lu = problem.factorize(linearization.jacobian_values, linearization.parameter_derivative,
                                        gradient[:n], gradient[n], permc_spec)
                 lu_row = gradient

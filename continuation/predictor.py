@@ -24,9 +24,12 @@ point, which makes the tangent exact up to O(|dx|^2) (dx: the last Newton update
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Optional, Tuple
 
 import numpy as np
 
+from ._typing import FloatArray
+from .linalg import EngineFactorization
 from .metric import ArclengthMetric
 from .problem import Linearization, Problem
 
@@ -44,13 +47,14 @@ class TangentResult:
         sign det [[F_u, F_p], [(W t)^T]] for the oriented tangent t.
     """
 
-    tangent: np.ndarray
+    tangent: FloatArray
     det_sign_augmented: int
 
 
-def compute_tangent(problem: Problem, linearization: Linearization, border_row: np.ndarray,
+def compute_tangent(problem: Problem, linearization: Linearization, border_row: FloatArray,
                     metric: ArclengthMetric, permc_spec: str = "COLAMD",
-                    orientation: int = 1, factorization=None) -> TangentResult:
+                    orientation: int = 1,
+                    factorization: Optional[EngineFactorization] = None) -> TangentResult:
     """Null vector of [F_u, F_p] bordered by ``border_row``, normalised in ``metric``.
 
     Parameters
@@ -80,6 +84,7 @@ def compute_tangent(problem: Problem, linearization: Linearization, border_row: 
     n = problem.n
     unit = np.zeros(n + 1)
     unit[n] = 1.0
+    lu: EngineFactorization
     if factorization is not None:
         lu = factorization
         z = lu.solve(unit)
@@ -97,7 +102,7 @@ def compute_tangent(problem: Problem, linearization: Linearization, border_row: 
     return TangentResult(tangent, lu.determinant_sign() * orientation)
 
 
-def tangent_predictor(u: np.ndarray, p: float, tangent: np.ndarray, ds: float):
+def tangent_predictor(u: FloatArray, p: float, tangent: FloatArray, ds: float) -> Tuple[FloatArray, float]:
     """Euler predictor ``x + ds * t``; returns (u_predicted, p_predicted)."""
     n = u.size
     return u + ds * tangent[:n], float(p + ds * tangent[n])

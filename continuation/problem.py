@@ -15,16 +15,25 @@ Every function is evaluated through CasADi's buffer interface (no DM conversions
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Dict, Mapping, Optional, Union
+from typing import Any, Callable, Dict, List, Mapping, Optional, Protocol, Tuple, Union, cast
 
 import casadi as ca
 import numpy as np
 import scipy.sparse as sparse
 
-from .linalg import BorderedAssembler, CustomFactorization, PlainLU, SingularMatrixError, jacobian_product
+from ._typing import ArrayLike, Expression, FloatArray, IntArray
+from .errors import InvalidInputError, SingularMatrixError
+from .linalg import (
+    BorderedAssembler,
+    CustomFactorization,
+    EngineFactorization,
+    LinearSolver,
+    PlainLU,
+    jacobian_product,
+)
 from .sparse_ad import sparse_jacobian
 
-__all__ = ["Problem", "Linearization", "RESERVED_NAMES"]
+__all__ = ["Problem", "Linearization", "RESERVED_NAMES", "MonitorLike", "RecordedMonitor"]
 
 #: Names that monitors, events and point-callback values must not use (dataset variables).
 RESERVED_NAMES = frozenset({
@@ -32,7 +41,19 @@ RESERVED_NAMES = frozenset({
     "det_sign_jacobian", "det_sign_augmented", "n_unknowns", "problem_index", "arclength",
 })
 
-MonitorLike = Union[ca.Function, Callable[[np.ndarray, float], float]]
+#: a monitor that is only recorded (not differentiable): ``f(u, p) -> float``
+RecordedMonitor = Callable[[FloatArray, float], float]
+#: a monitor: a CasADi Function (differentiable) or a plain callable (recorded only)
+MonitorLike = Union[ca.Function, RecordedMonitor]
+
+
+class _FunctionBuffer(Protocol):
+    """CasADi's FunctionBuffer as called from Python: SWIG derives the byte size from the buffer
+    (the stub shipped with CasADi lists it as a third argument)."""
+
+    def set_arg(self, i: int, a: memoryview, /) -> None: ...
+
+    def set_res(self, i: int, a: memoryview, /) -> None: ...
 
 
 class _BufferedFunction:
@@ -40,16 +61,17 @@ class _BufferedFunction:
 
     def __init__(self, function: ca.Function):
         self.function = function
-        self._inputs = [np.zeros(function.nnz_in(i)) for i in range(function.n_in())]
-        self._outputs = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
-        buffer, self._evaluate = function.buffer()
+        self._inputs: List[FloatArray] = [np.zeros(function.nnz_in(i)) for i in range(function.n_in())]
+        self._outputs: List[FloatArray] = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
+        raw, self._evaluate = function.buffer()
+        buffer = cast(_FunctionBuffer, raw)
         for i, array in enumerate(self._inputs):
-            buffer.set_arg(i, memoryview(array))
+            buffer.set_arg(i, array.data)
         for i, array in enumerate(self._outputs):
-            buffer.set_res(i, memoryview(array))
-        self._buffer = buffer  # keep alive
+            buffer.set_res(i, array.data)
+        self._buffer = raw  # keep alive
 
-    def __call__(self, *arguments) -> list:
+    def __call__(self, *arguments: Union[float, ArrayLike]) -> List[FloatArray]:
         for target, value in zip(self._inputs, arguments):
             target[...] = value
         self._evaluate()
@@ -70,9 +92,9 @@ class Linearization:
         F_p(u, p).
     """
 
-    residual: np.ndarray
-    jacobian_values: np.ndarray
-    parameter_derivative: np.ndarray
+    residual: FloatArray
+    jacobian_values: FloatArray
+    parameter_derivative: FloatArray
 
     @property
     def residual_norm(self) -> float:
@@ -91,22 +113,22 @@ class Linearization:
 def _check_function(name: str, function: ca.Function, n: int, n_theta: Optional[int],
                     scalar: bool) -> None:
     if function.n_in() not in (2, 3):
-        raise ValueError(f"{name} must have inputs (u, p) or (u, p, theta), got {function.n_in()} inputs")
+        raise InvalidInputError(f"{name} must have inputs (u, p) or (u, p, theta), got {function.n_in()} inputs")
     if function.n_in() == 3 and n_theta is None:
-        raise ValueError(f"{name} takes theta but the residual does not")
+        raise InvalidInputError(f"{name} takes theta but the residual does not")
     if function.numel_in(0) != n:
-        raise ValueError(f"{name}: input u must have {n} elements, got {function.numel_in(0)}")
+        raise InvalidInputError(f"{name}: input u must have {n} elements, got {function.numel_in(0)}")
     if function.numel_in(1) != 1:
-        raise ValueError(f"{name}: input p must be a scalar, got {function.numel_in(1)} elements")
+        raise InvalidInputError(f"{name}: input p must be a scalar, got {function.numel_in(1)} elements")
     if function.n_in() == 3 and function.numel_in(2) != n_theta:
-        raise ValueError(f"{name}: input theta must have {n_theta} elements, got {function.numel_in(2)}")
+        raise InvalidInputError(f"{name}: input theta must have {n_theta} elements, got {function.numel_in(2)}")
     for i in range(function.n_in()):
         if not function.sparsity_in(i).is_dense():
-            raise ValueError(f"{name}: input {i} must be dense")
+            raise InvalidInputError(f"{name}: input {i} must be dense")
     if function.n_out() < 1:
-        raise ValueError(f"{name} must have at least one output")
+        raise InvalidInputError(f"{name} must have at least one output")
     if scalar and function.numel_out(0) != 1:
-        raise ValueError(f"{name} must return a scalar, got {function.numel_out(0)} elements")
+        raise InvalidInputError(f"{name} must return a scalar, got {function.numel_out(0)} elements")
 
 
 class Problem:
@@ -127,21 +149,23 @@ class Problem:
         Default value of theta (required at run time if the residual takes theta).
     name : str
         Label used in messages.
-    linear_solver : callable, optional
-        Structured factorisation of J_u and of the bordered matrices of the engine, called as
+    linear_solver : LinearSolver, optional
+        Structured factorisation of J_u and of the bordered matrices of the engine (the
+        :class:`continuation.LinearSolver` protocol), called as
         ``linear_solver(jacobian_values, border_columns, border_rows, corner)`` with the
         nonzeros of J_u in the order of :attr:`jacobian_pattern` and dense borders of shapes
-        (n, k), (k, n), (k, k) (all None for J_u alone).  It returns an object with
-        ``solve(rhs)`` (rhs of shape (n + k,)), ``determinant_sign()`` (sign of the determinant
-        of the whole bordered matrix) and optionally ``solve_transposed(rhs)`` (otherwise
-        transposed solves use SuperLU), and raises
-        :class:`continuation.linalg.SingularMatrixError` for a singular matrix.  Default:
-        SuperLU on the assembled sparse matrix.
+        (n, k), (k, n), (k, k) (all None for J_u alone).  It returns a
+        :class:`continuation.Factorization`: ``solve(rhs)`` (rhs of shape (n + k,)),
+        ``determinant_sign()`` (sign of the determinant of the whole bordered matrix) and
+        optionally ``solve_transposed(rhs)`` (otherwise transposed solves use SuperLU); it
+        raises :class:`continuation.SingularMatrixError` for a singular matrix.  Default:
+        SuperLU on the assembled sparse matrix.  The attribute of the same name may be
+        replaced after construction (e.g. by a solver built from :attr:`jacobian_pattern`).
 
     Raises
     ------
-    ValueError
-        On inconsistent sizes, non-CasADi residual or events, or reserved names.
+    InvalidInputError
+        (a ValueError) on inconsistent sizes, non-CasADi residual or events, or reserved names.
 
     Notes
     -----
@@ -150,65 +174,67 @@ class Problem:
     """
 
     def __init__(self, residual: ca.Function, monitors: Optional[Mapping[str, MonitorLike]] = None,
-                 events: Optional[Mapping[str, ca.Function]] = None, theta=None, name: str = "problem",
-                 linear_solver: Optional[Callable] = None):
+                 events: Optional[Mapping[str, ca.Function]] = None, theta: Optional[ArrayLike] = None,
+                 name: str = "problem", linear_solver: Optional[LinearSolver] = None):
         if not isinstance(residual, ca.Function):
-            raise ValueError(f"residual must be a casadi.Function, got {type(residual).__name__}")
+            raise InvalidInputError(f"residual must be a casadi.Function, got {type(residual).__name__}")
         if linear_solver is not None and not callable(linear_solver):
-            raise ValueError(f"linear_solver must be callable or None, got {type(linear_solver).__name__}")
-        self.linear_solver = linear_solver
+            raise InvalidInputError(f"linear_solver must be callable or None, got {type(linear_solver).__name__}")
+        self.linear_solver: Optional[LinearSolver] = linear_solver
         self.name = str(name)
         self.n = int(residual.numel_in(0))
         if self.n < 1:
-            raise ValueError("residual: input u must have at least one element")
+            raise InvalidInputError("residual: input u must have at least one element")
         self.has_theta = residual.n_in() == 3
         self.n_theta = int(residual.numel_in(2)) if self.has_theta else 0
         _check_function("residual", residual, self.n, self.n_theta if self.has_theta else None, scalar=False)
         if residual.numel_out(0) != self.n:
-            raise ValueError(
+            raise InvalidInputError(
                 f"residual output F must have n={self.n} elements (square system), got {residual.numel_out(0)}")
         self.residual_function = residual
-        self.theta = None if theta is None else self.check_theta(theta)
+        self.theta: Optional[FloatArray] = None
+        if theta is not None:
+            self.theta = self.check_theta(theta)
 
-        monitors = dict(monitors or {})
-        events = dict(events or {})
-        for kind, mapping in (("monitor", monitors), ("event", events)):
-            for key in mapping:
+        monitor_map: Dict[str, MonitorLike] = dict(monitors or {})
+        event_map: Dict[str, ca.Function] = dict(events or {})
+        for kind, names in (("monitor", list(monitor_map)), ("event", list(event_map))):
+            for key in names:
                 if not isinstance(key, str) or not key:
-                    raise ValueError(f"{kind} names must be non-empty strings, got {key!r}")
+                    raise InvalidInputError(f"{kind} names must be non-empty strings, got {key!r}")
                 if key in RESERVED_NAMES:
-                    raise ValueError(f"{kind} name {key!r} is reserved (reserved: {sorted(RESERVED_NAMES)})")
+                    raise InvalidInputError(f"{kind} name {key!r} is reserved (reserved: {sorted(RESERVED_NAMES)})")
         theta_size = self.n_theta if self.has_theta else None
         self.differentiable_monitors: Dict[str, ca.Function] = {}
-        self.recorded_monitors: Dict[str, Callable] = {}
-        for key, monitor in monitors.items():
+        self.recorded_monitors: Dict[str, RecordedMonitor] = {}
+        for key, monitor in monitor_map.items():
             if isinstance(monitor, ca.Function):
                 _check_function(f"monitor {key!r}", monitor, self.n, theta_size, scalar=True)
                 self.differentiable_monitors[key] = monitor
             elif callable(monitor):
                 self.recorded_monitors[key] = monitor
             else:
-                raise ValueError(f"monitor {key!r} must be a casadi.Function or a callable")
-        for key, event in events.items():
+                raise InvalidInputError(f"monitor {key!r} must be a casadi.Function or a callable")
+        for key, event in event_map.items():
             if not isinstance(event, ca.Function):
-                raise ValueError(f"event {key!r} must be a casadi.Function g(u, p[, theta])")
+                raise InvalidInputError(f"event {key!r} must be a casadi.Function g(u, p[, theta])")
             _check_function(f"event {key!r}", event, self.n, theta_size, scalar=True)
-        self.events: Dict[str, ca.Function] = events
-        self.monitor_names = tuple(monitors)
-        self.event_names = tuple(events)
+        self.events: Dict[str, ca.Function] = event_map
+        self.monitor_names: Tuple[str, ...] = tuple(monitor_map)
+        self.event_names: Tuple[str, ...] = tuple(event_map)
         #: order of the differentiable scalars (monitors then events) in scalar_values_and_gradients
-        self.scalar_names = tuple(("monitor", k) for k in self.differentiable_monitors) + tuple(
-            ("event", k) for k in self.events)
+        self.scalar_names: Tuple[Tuple[str, str], ...] = tuple(
+            ("monitor", k) for k in self.differentiable_monitors) + tuple(("event", k) for k in self.events)
         self._build()
 
     # ------------------------------------------------------------------ construction
-    def _symbols(self, symbol_type):
+    def _symbols(self, symbol_type: Any) -> Tuple[Expression, Expression, Expression]:
         u = symbol_type.sym("u", self.n)
         p = symbol_type.sym("p")
         theta = symbol_type.sym("theta", self.n_theta)
         return u, p, theta
 
-    def _apply(self, function: ca.Function, u, p, theta):
+    def _apply(self, function: ca.Function, u: Expression, p: Expression, theta: Expression) -> Expression:
         arguments = [u, p, theta] if function.n_in() == 3 else [u, p]
         shape = function.size_in(0)
         arguments[0] = ca.reshape(u, shape[0], shape[1])
@@ -220,16 +246,16 @@ class Problem:
         except Exception:  # residual not expandable to SX: use MX graphs
             self._build_with(ca.MX)
 
-    def _build_with(self, symbol_type) -> None:
+    def _build_with(self, symbol_type: Any) -> None:
         u, p, theta = self._symbols(symbol_type)
         inputs = [u, p, theta] if self.has_theta else [u, p]
         F = self._apply(self.residual_function, u, p, theta)
         J = sparse_jacobian(F, u)
         sparsity = J.sparsity()
-        self.jacobian_pattern = (np.array(sparsity.row(), dtype=np.int32),
-                                 np.array(sparsity.colind(), dtype=np.int64))
+        self.jacobian_pattern: Tuple[IntArray, IntArray] = (np.array(sparsity.row(), dtype=np.int32),
+                                                            np.array(sparsity.colind(), dtype=np.int64))
         self.nnz = int(sparsity.nnz())
-        self._nonzero_columns = np.repeat(np.arange(self.n), np.diff(self.jacobian_pattern[1]))
+        self._nonzero_columns: IntArray = np.repeat(np.arange(self.n), np.diff(self.jacobian_pattern[1]))
         F_p = ca.densify(ca.jacobian(F, p))
         self._linearize = _BufferedFunction(ca.Function("linearize", inputs, [F, J.nz[:], F_p]))
         self._residual = _BufferedFunction(ca.Function("residual", inputs, [F]))
@@ -245,72 +271,73 @@ class Problem:
         self._second_derivative = _BufferedFunction(
             ca.Function("second_derivative", x_inputs + [w, v], [ca.densify(ca.gradient(wFxv, x))]))
 
-        self._scalar_expressions = {}
+        self._scalar_expressions: Dict[Tuple[str, str], Expression] = {}
         for kind, key in self.scalar_names:
             function = self.differentiable_monitors[key] if kind == "monitor" else self.events[key]
             self._scalar_expressions[(kind, key)] = self._apply(function, ux, px, theta)
+        self._scalars: Optional[_BufferedFunction] = None
         if self.scalar_names:
             values = ca.vertcat(*[self._scalar_expressions[k] for k in self.scalar_names])
             gradients = ca.densify(ca.jacobian(values, x).T)
             self._scalars = _BufferedFunction(ca.Function("scalars", x_inputs, [values, gradients]))
-        else:
-            self._scalars = None
-        self._x_symbols = (x, theta, v, x_inputs)
-        self._hessian_vector = {}
-        self._assemblers = {}
+        self._x_symbols: Tuple[Expression, Expression, Expression, List[Expression]] = (x, theta, v, x_inputs)
+        self._hessian_vector: Dict[str, _BufferedFunction] = {}
+        self._assemblers: Dict[int, BorderedAssembler] = {}
 
     # ------------------------------------------------------------------ validation
-    def check_theta(self, theta) -> np.ndarray:
-        """Return theta as a float array of the right size, or raise ValueError."""
+    def check_theta(self, theta: Optional[ArrayLike]) -> FloatArray:
+        """Return theta as a float array of the right size, or raise InvalidInputError."""
         if not self.has_theta:
             if theta is not None and np.size(theta) != 0:
-                raise ValueError(f"{self.name}: the residual takes no theta, got {np.size(theta)} values")
+                raise InvalidInputError(f"{self.name}: the residual takes no theta, got {np.size(theta)} values")
             return np.zeros(0)
         if theta is None:
-            if getattr(self, "theta", None) is None:
-                raise ValueError(f"{self.name}: theta ({self.n_theta} values) is required")
-            return self.theta
-        theta = np.asarray(theta, dtype=float).ravel()
-        if theta.size != self.n_theta:
-            raise ValueError(f"{self.name}: theta must have {self.n_theta} elements, got {theta.size}")
-        if not np.all(np.isfinite(theta)):
-            raise ValueError(f"{self.name}: theta must be finite")
-        return theta
+            default: Optional[FloatArray] = getattr(self, "theta", None)
+            if default is None:
+                raise InvalidInputError(f"{self.name}: theta ({self.n_theta} values) is required")
+            return default
+        values = np.asarray(theta, dtype=float).ravel()
+        if values.size != self.n_theta:
+            raise InvalidInputError(f"{self.name}: theta must have {self.n_theta} elements, got {values.size}")
+        if not np.all(np.isfinite(values)):
+            raise InvalidInputError(f"{self.name}: theta must be finite")
+        return values
 
-    def check_u(self, u, label: str = "u0") -> np.ndarray:
-        """Return u as a float array of length n, or raise ValueError."""
-        u = np.asarray(u, dtype=float).ravel()
-        if u.size != self.n:
-            raise ValueError(f"{label} must have n={self.n} elements for {self.name}, got {u.size}")
-        if not np.all(np.isfinite(u)):
-            raise ValueError(f"{label} must be finite")
-        return u
+    def check_u(self, u: ArrayLike, label: str = "u0") -> FloatArray:
+        """Return u as a float array of length n, or raise InvalidInputError."""
+        values = np.asarray(u, dtype=float).ravel()
+        if values.size != self.n:
+            raise InvalidInputError(f"{label} must have n={self.n} elements for {self.name}, got {values.size}")
+        if not np.all(np.isfinite(values)):
+            raise InvalidInputError(f"{label} must be finite")
+        return values
 
     # ------------------------------------------------------------------ evaluation
-    def _arguments(self, theta):
+    def _arguments(self, theta: FloatArray) -> Tuple[FloatArray, ...]:
         return (theta,) if self.has_theta else ()
 
-    def residual(self, u, p, theta=None) -> np.ndarray:
+    def residual(self, u: ArrayLike, p: float, theta: Optional[ArrayLike] = None) -> FloatArray:
         """F(u, p; theta) as an array of length n."""
-        theta = self.check_theta(theta)
-        return self._residual(u, p, *self._arguments(theta))[0]
+        checked = self.check_theta(theta)
+        return self._residual(u, p, *self._arguments(checked))[0]
 
-    def linearize(self, u, p, theta) -> Linearization:
+    def linearize(self, u: FloatArray, p: float, theta: FloatArray) -> Linearization:
         """F, nonzeros of J_u and F_p at (u, p) in one CasADi call (theta already checked)."""
         F, J, F_p = self._linearize(u, p, *self._arguments(theta))
         return Linearization(F, J, F_p)
 
-    def jacobian_matrix(self, jacobian_values: np.ndarray) -> sparse.csc_matrix:
+    def jacobian_matrix(self, jacobian_values: FloatArray) -> sparse.csc_matrix:
         """J_u as a CSC matrix with the fixed pattern from its nonzeros."""
         rows, colind = self.jacobian_pattern
         return sparse.csc_matrix((jacobian_values, rows, colind), shape=(self.n, self.n))
 
-    def jacobian(self, u, p, theta=None) -> sparse.csc_matrix:
+    def jacobian(self, u: ArrayLike, p: float, theta: Optional[ArrayLike] = None) -> sparse.csc_matrix:
         """J_u(u, p; theta) as a scipy.sparse.csc_matrix (fixed sparsity pattern)."""
-        theta = self.check_theta(theta)
-        return self.jacobian_matrix(self.linearize(u, p, theta).jacobian_values)
+        checked = self.check_theta(theta)
+        return self.jacobian_matrix(self.linearize(np.asarray(u, dtype=float), p, checked).jacobian_values)
 
-    def scalar_values_and_gradients(self, u, p, theta):
+    def scalar_values_and_gradients(self, u: FloatArray, p: float,
+                                    theta: FloatArray) -> Tuple[FloatArray, FloatArray]:
         """Values (k,) and gradients w.r.t. x = (u, p) (k, n + 1) of the differentiable scalars.
 
         The order is :attr:`scalar_names` (differentiable monitors, then events).
@@ -324,7 +351,8 @@ class Problem:
         """Position of monitor/event ``key`` in :meth:`scalar_values_and_gradients`."""
         return self.scalar_names.index((kind, key))
 
-    def monitor_values(self, u, p, theta, scalar_values=None) -> Dict[str, float]:
+    def monitor_values(self, u: FloatArray, p: float, theta: FloatArray,
+                       scalar_values: Optional[FloatArray] = None) -> Dict[str, float]:
         """All monitors at (u, p): differentiable ones (optionally from precomputed values) and
         plain callables."""
         if scalar_values is None:
@@ -337,11 +365,13 @@ class Problem:
                 values[key] = float(self.recorded_monitors[key](u, p))
         return values
 
-    def second_derivative(self, u, p, theta, w, v) -> np.ndarray:
+    def second_derivative(self, u: FloatArray, p: float, theta: FloatArray, w: FloatArray,
+                          v: FloatArray) -> FloatArray:
         """grad_x (w^T F_x(x) v) with x = (u, p): w of length n, v of length n + 1."""
         return self._second_derivative(np.append(u, p), *self._arguments(theta), w, v)[0]
 
-    def monitor_hessian_vector(self, key: str, u, p, theta, v) -> np.ndarray:
+    def monitor_hessian_vector(self, key: str, u: FloatArray, p: float, theta: FloatArray,
+                               v: FloatArray) -> FloatArray:
         """Hessian of monitor ``key`` w.r.t. x = (u, p) times v (built on first use)."""
         if key not in self._hessian_vector:
             x, _, v_symbol, x_inputs = self._x_symbols
@@ -351,13 +381,14 @@ class Problem:
                 ca.Function(f"hessian_vector_{key}", x_inputs + [v_symbol], [hv]))
         return self._hessian_vector[key](np.append(u, p), *self._arguments(theta), v)[0]
 
-    def jacobian_product(self, jacobian_values: np.ndarray, vector: np.ndarray) -> np.ndarray:
+    def jacobian_product(self, jacobian_values: FloatArray, vector: ArrayLike) -> FloatArray:
         """J_u v from the nonzeros of J_u."""
         return jacobian_product(self.jacobian_pattern[0], self._nonzero_columns, jacobian_values,
                                 np.asarray(vector, dtype=float), self.n)
 
-    def factorize(self, jacobian_values: np.ndarray, column_border=None, row_border=None, corner=None,
-                  permc_spec: str = "COLAMD"):
+    def factorize(self, jacobian_values: FloatArray, column_border: Optional[ArrayLike] = None,
+                  row_border: Optional[ArrayLike] = None, corner: Optional[ArrayLike] = None,
+                  permc_spec: str = "COLAMD") -> EngineFactorization:
         """Factorise J_u, or ``[[J_u, C], [R, D]]`` with dense borders (k = 1 or 2).
 
         Uses :attr:`linear_solver` when the problem has one, SuperLU otherwise.
@@ -374,30 +405,33 @@ class Problem:
 
         Returns
         -------
-        object with ``solve(rhs, transpose=False)`` and ``determinant_sign()``
+        EngineFactorization
+            ``solve(rhs, transpose=False)`` and ``determinant_sign()``.
 
         Raises
         ------
         SingularMatrixError
         """
+        columns: Optional[FloatArray] = None
+        rows: Optional[FloatArray] = None
+        block: Optional[FloatArray] = None
         if column_border is None:
             k = 0
         else:
-            column_border = np.asarray(column_border, dtype=float).reshape(self.n, -1)
-            k = column_border.shape[1]
-            row_border = np.asarray(row_border, dtype=float).reshape(k, self.n)
-            corner = np.asarray(corner, dtype=float).reshape(k, k)
+            columns = np.asarray(column_border, dtype=float).reshape(self.n, -1)
+            k = columns.shape[1]
+            rows = np.asarray(row_border, dtype=float).reshape(k, self.n)
+            block = np.asarray(corner, dtype=float).reshape(k, k)
 
-        def superlu():
-            if k == 0:
+        def superlu() -> EngineFactorization:
+            if k == 0 or columns is None or rows is None or block is None:
                 return PlainLU(self.jacobian_matrix(jacobian_values), permc_spec)
-            return self.bordered_assembler(k).factorize(jacobian_values, column_border, row_border, corner,
-                                                        permc_spec)
+            return self.bordered_assembler(k).factorize(jacobian_values, columns, rows, block, permc_spec)
 
         if self.linear_solver is None:
             return superlu()
         try:
-            factorization = self.linear_solver(jacobian_values, column_border, row_border, corner)
+            factorization = self.linear_solver(jacobian_values, columns, rows, block)
         except np.linalg.LinAlgError as error:
             raise SingularMatrixError(str(error)) from error
         return CustomFactorization(factorization, superlu)

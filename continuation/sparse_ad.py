@@ -10,14 +10,31 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ._typing import Expression
+
 __all__ = ["sparse_jacobian"]
 
 
-def sparse_jacobian(expression, variables, dense_fraction: float = 0.05, min_dense: int = 32):
+def sparse_jacobian(expression: Expression, variables: Expression, dense_fraction: float = 0.05,
+                    min_dense: int = 32) -> Expression:
     """Jacobian of ``expression`` (column) with respect to ``variables``, same result as ``ca.jacobian``.
 
     Rows whose pattern has more than ``max(min_dense, dense_fraction * n)`` nonzeros are
     differentiated separately.
+
+    Parameters
+    ----------
+    expression : casadi.SX or casadi.MX
+        Column vector of m expressions.
+    variables : casadi.SX or casadi.MX
+        Column vector of n symbols.
+    dense_fraction, min_dense : float, int
+        A row is dense when it has more than ``max(min_dense, dense_fraction * n)`` nonzeros.
+
+    Returns
+    -------
+    casadi.SX or casadi.MX
+        The m x n sparse Jacobian (same pattern and values as ``casadi.jacobian``).
     """
     n = variables.numel()
     pattern = ca.jacobian_sparsity(expression, variables)

@@ -5,6 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._typing import FloatArray
 from .problem import Linearization
 
 __all__ = ["PointState"]
@@ -30,18 +31,18 @@ class PointState:
     residual_norm : float
     """
 
-    u: np.ndarray
+    u: FloatArray
     p: float
-    tangent: np.ndarray
+    tangent: FloatArray
     det_sign_augmented: int
     linearization: Linearization
-    scalar_values: np.ndarray
-    scalar_gradients: np.ndarray
+    scalar_values: FloatArray
+    scalar_gradients: FloatArray
     newton_iterations: int
     residual_norm: float
 
     @property
-    def x(self) -> np.ndarray:
+    def x(self) -> FloatArray:
         """(u, p) as one vector."""
         return np.append(self.u, self.p)
 
@@ -50,6 +51,6 @@ class PointState:
         """sign det F_u = det_sign_augmented * sign(t_p)."""
         return int(self.det_sign_augmented * np.sign(self.tangent[-1]))
 
-    def det_sign_extended(self, gradient: np.ndarray) -> int:
+    def det_sign_extended(self, gradient: FloatArray) -> int:
         """sign det [[F_u, F_p], [gradient^T]] = det_sign_augmented * sign(gradient . t)."""
         return int(self.det_sign_augmented * np.sign(np.dot(gradient, self.tangent)))

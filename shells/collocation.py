@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from continuation.sparse_ad import sparse_jacobian
+from continuation import sparse_jacobian
 
 from .equations import reference_derivative, reference_states, shape_model
 from .scheme import scheme as get_scheme

@@ -32,7 +32,7 @@ Determinant sign: with the row / column reordering P_r M P_c = [[A, B], [C, D]],
 
 If a stage block is singular, or so ill-conditioned that the condensation would lose
 accuracy, the factorisation falls back to SuperLU on the full (bordered) matrix (same
-interface).  A singular reduced matrix raises :class:`continuation.linalg.SingularMatrixError`,
+interface).  A singular reduced matrix raises :class:`continuation.SingularMatrixError`,
 as SuperLU does for a singular Jacobian.
 """
 from __future__ import annotations
@@ -44,9 +44,14 @@ import scipy.linalg.lapack as lapack
 import scipy.sparse as sparse
 import scipy.sparse.linalg as sparse_linalg
 
-from continuation.linalg import BorderedAssembler, SingularMatrixError, lu_determinant_sign, permutation_parity
-from continuation.linalg import factorize as superlu_factorize
-from continuation.linalg import solve as superlu_solve
+from continuation import (
+    BorderedAssembler,
+    SingularMatrixError,
+    lu_determinant_sign,
+    permutation_parity,
+    superlu_factorize,
+    superlu_solve,
+)
 
 __all__ = ["CondensedSolver", "CondensedFactorization", "SuperLUFactorization", "condensed_solver",
            "DENSE_LIMIT", "SingularMatrixError"]

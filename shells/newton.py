@@ -14,7 +14,7 @@ import numpy as np
 import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
-from continuation.linalg import SingularMatrixError
+from continuation import SingularMatrixError
 
 __all__ = ["NewtonResult", "SparseEvaluator", "newton"]
 

@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from continuation import DroploonError
+
 from .analytic import sector_radius
 from .collocation import compiled_bvp
 from .guess import sector_guess
@@ -55,7 +57,7 @@ def _control_row(discretised) -> int:
     return discretised.bvp.size - discretised.bvp.model.n_global_residuals - 1
 
 
-class ConvergenceError(RuntimeError):
+class ConvergenceError(DroploonError, RuntimeError):
     """The nonlinear solve did not converge; the message names the problem and the settings."""
 
 
