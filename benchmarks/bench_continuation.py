@@ -28,7 +28,7 @@ sys.path.insert(0, str(HERE))
 from common import machine_info  # noqa: E402
 
 import shells  # noqa: E402
-from continuation import ContinuationOptions, continuation  # noqa: E402
+from continuation import ContinuationOptions, SpecialKind, continuation  # noqa: E402
 from shells.branch import DroploonProblems  # noqa: E402
 from shells.solve import Discretised, solve_discretised  # noqa: E402
 
@@ -59,7 +59,8 @@ def engine_adaptive_branch(scene, discretisation, stretch_max=4.0):
     started = time.perf_counter()
     branch = continuation(problem, start.guess(1.0), 1.0, options, theta=problems.theta(start))
     elapsed = time.perf_counter() - started
-    values = {round(pt.p, 9): pt.monitors["pressure"] for pt in branch.points if pt.special in ("target:p=1.5", "bound:p_max")}
+    values = {round(pt.p, 9): pt.monitors["pressure"] for pt in branch.points
+              if pt.is_special(SpecialKind.TARGET, "p") or pt.is_special(SpecialKind.BOUND, "p_max")}
     return branch, elapsed, values
 
 

@@ -16,6 +16,7 @@ import numpy as np
 from tqdm import tqdm
 
 import shells
+from continuation import SpecialKind
 
 OUT = pathlib.Path(__file__).parent / "out"
 
@@ -45,8 +46,8 @@ def branch(alpha, rho, stretch_max):
             wrong |= not abs(crit - limit) <= err + 1e-9
     except ValueError:
         limit = np.nan
-    reached = tr.deflation.points[-1].special == "event:pressure_low"
-    status = "WRONG" if wrong else ("converged" if reached else f"stopped: {tr.deflation.stop_reason} ({tr.deflation.points[-1].special or 'regular point'})")
+    reached = tr.deflation.points[-1].is_special(SpecialKind.EVENT, "pressure_low")
+    status = "WRONG" if wrong else ("converged" if reached else f"stopped: {tr.deflation.stop_reason} ({tr.deflation.points[-1].label or 'regular point'})")
     return status, (f"{ds.sizes['point']} pts {time.perf_counter() - started:.1f}s, max curve error {float(ds.curve_error.max()):.1e}, "
                     f"min P {float(ds.pressure.min()):.1e}, lambda_A,c {crit:.10f} +- {err:.1e} (limit {limit:.10f}), N max {int(ds.intervals.max())}")
 

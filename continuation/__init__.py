@@ -11,6 +11,11 @@ Public contract
 ---------------
 Everything in ``__all__`` is the public API (what ``shells`` and users may rely on).
 
+Results
+    :class:`Branch`, :class:`BranchPoint` (``point.special`` is a :class:`SpecialLabel`
+    or None; ``point.label`` its display string), :class:`SpecialPoint`,
+    :class:`SpecialKind`, :class:`StopReason`.
+
 Linear algebra for structured solvers
     the factorisation protocol (:class:`LinearSolver` factories returning a
     :class:`Factorization`, optionally a :class:`TransposableFactorization`), the SuperLU
@@ -37,7 +42,7 @@ fold         minimally augmented fold test functions
 events       test functions, detection, location
 palc         the main loop, :func:`continuation`
 natural      :func:`natural_continuation`
-results      Branch, BranchPoint, SpecialPoint, StopReason
+results      Branch, BranchPoint, SpecialPoint, SpecialLabel, SpecialKind, StopReason
 """
 from .errors import DroploonError, InvalidInputError, InvalidOptionError, SingularMatrixError
 from .linalg import (
@@ -55,7 +60,15 @@ from .natural import natural_continuation
 from .options import ContinuationOptions
 from .palc import continuation
 from .problem import Problem
-from .results import Branch, BranchPoint, SpecialPoint, StopContinuation, StopReason
+from .results import (
+    Branch,
+    BranchPoint,
+    SpecialKind,
+    SpecialLabel,
+    SpecialPoint,
+    StopContinuation,
+    StopReason,
+)
 from .sparse_ad import sparse_jacobian
 
 __all__ = [
@@ -66,6 +79,8 @@ __all__ = [
     "Branch",
     "BranchPoint",
     "SpecialPoint",
+    "SpecialLabel",
+    "SpecialKind",
     "StopReason",
     "StopContinuation",
     # linear algebra for structured solvers

@@ -9,8 +9,8 @@ kind / name               test function                      location
 fold / 'p'                dp/ds = t_p                        Newton on {F = 0, g_fold = 0}
 fold / monitor m          dm/ds = m_x . t                    Newton on {F = 0, g_m = 0}
 event / name              g(u, p)                            Newton on {F = 0, g = 0}
-target / 'p=v'            p - v                              Newton on {F = 0, p - v = 0}
-target / 'm=v'            m(u, p) - v                        Newton on {F = 0, m - v = 0}
+target / 'p', value v     p - v                              Newton on {F = 0, p - v = 0}
+target / m, value v       m(u, p) - v                        Newton on {F = 0, m - v = 0}
 branch_point              sign det [[F_u, F_p], [t^T]]       bisection on the arclength
 bound / 'p_min', 'p_max'  p - bound                          Newton on {F = 0, p - b = 0}
 ========================  =================================  ==============================
@@ -23,19 +23,24 @@ every trial point.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable, List, Optional
+from typing import Any, Callable, Dict, List, Optional, Protocol
 
 import numpy as np
 
-from .constraints import ParameterValue, ScalarValue
+from ._typing import FloatArray
+from .constraints import Constraint, ParameterValue, ScalarValue
 from .fold import FoldTestFunction, MonitorFoldTestFunction
-from .newton import bordered_newton
+from .metric import ArclengthMetric
+from .newton import NewtonResult, bordered_newton
 from .options import ContinuationOptions
 from .problem import Problem
-from .results import StopReason
+from .results import SpecialKind, StopReason
 from .state import PointState
 
-__all__ = ["TestFunction", "Location", "build_test_functions", "sign_changed", "locate"]
+__all__ = ["TestFunction", "Location", "LocationContext", "build_test_functions", "sign_changed", "locate"]
+
+#: ``make_constraint(previous, new, fraction) -> constraint`` of an augmented Newton solve
+ConstraintFactory = Callable[[PointState, PointState, float], Constraint]
 
 
 @dataclass
@@ -44,8 +49,9 @@ class TestFunction:
 
     Attributes
     ----------
-    kind, name : str
-        Kind of special point and its name (see the module table).
+    kind : SpecialKind
+    name : str
+        Name of the special point (see the module table: 'p', a monitor, an event, ...).
     value : callable
         ``value(state) -> float``.
     make_constraint : callable or None
@@ -55,16 +61,26 @@ class TestFunction:
         If set, the branch ends at this special point.
     crossed : callable
         ``crossed(previous_value, new_value) -> bool``; default :func:`sign_changed`.
+    target : float or None
+        The target value (targets) or the bound (bounds).
     """
 
     __test__ = False  # not a pytest test class
 
-    kind: str
+    kind: SpecialKind
     name: str
     value: Callable[[PointState], float]
-    make_constraint: Optional[Callable] = None
+    make_constraint: Optional[ConstraintFactory] = None
     stop_reason: Optional[StopReason] = None
     crossed: Optional[Callable[[float, float], bool]] = None
+    target: Optional[float] = None
+
+    @property
+    def label(self) -> str:
+        """The label of the special points it finds ('kind:name', 'target:name=value')."""
+        if self.kind is SpecialKind.TARGET and self.target is not None:
+            return f"{self.kind.value}:{self.name}={self.target:g}"
+        return f"{self.kind.value}:{self.name}"
 
     def detected(self, previous: PointState, new: PointState) -> bool:
         """True when the special point lies between ``previous`` and ``new``."""
@@ -95,7 +111,19 @@ class Location:
     located: bool
     message: str
     iterations: int
-    extra: dict = field(default_factory=dict)
+    extra: Dict[str, Any] = field(default_factory=dict)
+
+
+class LocationContext(Protocol):
+    """What :func:`locate` needs from the run (the tracer of :mod:`continuation.palc`)."""
+
+    problem: Problem
+    theta: FloatArray
+    metric: ArclengthMetric
+
+    def complete_state(self, previous: PointState, result: NewtonResult) -> Optional[PointState]: ...
+
+    def trial_state(self, previous: PointState, s: float) -> Optional[PointState]: ...
 
 
 def sign_changed(previous: float, new: float) -> bool:
@@ -109,68 +137,115 @@ def sign_changed(previous: float, new: float) -> bool:
     return new == 0.0 or (previous > 0.0) != (new > 0.0)
 
 
-def _interpolate(previous: np.ndarray, new: np.ndarray, fraction: float) -> np.ndarray:
-    return (1.0 - fraction) * previous + fraction * new
+def _interpolate(previous: FloatArray, new: FloatArray, fraction: float) -> FloatArray:
+    result: FloatArray = (1.0 - fraction) * previous + fraction * new
+    return result
+
+
+def _fold_test(n: int, permc: str) -> TestFunction:
+    def make_fold(previous: PointState, new: PointState, fraction: float) -> Constraint:
+        b = _interpolate(previous.linearization.parameter_derivative,
+                         new.linearization.parameter_derivative, fraction)
+        c = _interpolate(previous.tangent[:n], new.tangent[:n], fraction)
+        return FoldTestFunction(b, c, permc)
+
+    def dp_ds(state: PointState) -> float:
+        return float(state.tangent[-1])
+
+    return TestFunction(SpecialKind.FOLD, "p", dp_ds, make_fold)
+
+
+def _monitor_fold_test(problem: Problem, key: str, permc: str) -> TestFunction:
+    n = problem.n
+    index = problem.scalar_index("monitor", key)
+
+    def make_monitor_fold(previous: PointState, new: PointState, fraction: float) -> Constraint:
+        b = np.zeros(n + 1)
+        b[n] = 1.0
+        c = _interpolate(previous.tangent, new.tangent, fraction)
+        return MonitorFoldTestFunction(key, b, c, permc)
+
+    def dm_ds(state: PointState) -> float:
+        return float(np.dot(state.scalar_gradients[index], state.tangent))
+
+    return TestFunction(SpecialKind.FOLD, key, dm_ds, make_monitor_fold)
+
+
+def _event_test(problem: Problem, key: str, stop: bool) -> TestFunction:
+    index = problem.scalar_index("event", key)
+
+    def event_value(state: PointState) -> float:
+        return float(state.scalar_values[index])
+
+    def make_event(previous: PointState, new: PointState, fraction: float) -> Constraint:
+        return ScalarValue("event", key)
+
+    return TestFunction(SpecialKind.EVENT, key, event_value, make_event, StopReason.EVENT if stop else None)
+
+
+def _p_target_test(value: float) -> TestFunction:
+    def distance(state: PointState) -> float:
+        return state.p - value
+
+    def make_target(previous: PointState, new: PointState, fraction: float) -> Constraint:
+        return ParameterValue(value)
+
+    return TestFunction(SpecialKind.TARGET, "p", distance, make_target, target=value)
+
+
+def _monitor_target_test(problem: Problem, key: str, value: float) -> TestFunction:
+    index = problem.scalar_index("monitor", key)
+
+    def distance(state: PointState) -> float:
+        return float(state.scalar_values[index] - value)
+
+    def make_target(previous: PointState, new: PointState, fraction: float) -> Constraint:
+        return ScalarValue("monitor", key, value)
+
+    return TestFunction(SpecialKind.TARGET, key, distance, make_target, target=value)
+
+
+def _bound_test(name: str, bound: float, lower: bool) -> TestFunction:
+    def distance(state: PointState) -> float:
+        return state.p - bound
+
+    def make_bound(previous: PointState, new: PointState, fraction: float) -> Constraint:
+        return ParameterValue(bound)
+
+    # detected as soon as the new point lies outside (also when starting on a bound)
+    def outside(previous_value: float, new_value: float) -> bool:
+        return new_value < 0.0 if lower else new_value > 0.0
+
+    return TestFunction(SpecialKind.BOUND, name, distance, make_bound, StopReason.PARAMETER_BOUND, outside,
+                        target=bound)
 
 
 def build_test_functions(problem: Problem, options: ContinuationOptions) -> List[TestFunction]:
     """All test functions for a run on ``problem`` (rebuilt after an adaptation)."""
     permc = options.permc_spec
     tests: List[TestFunction] = []
-    n = problem.n
-
     if options.detect_folds:
-        def make_fold(previous, new, fraction):
-            b = _interpolate(previous.linearization.parameter_derivative,
-                             new.linearization.parameter_derivative, fraction)
-            c = _interpolate(previous.tangent[:n], new.tangent[:n], fraction)
-            return FoldTestFunction(b, c, permc)
-        tests.append(TestFunction("fold", "p", lambda s: float(s.tangent[-1]), make_fold))
-
+        tests.append(_fold_test(problem.n, permc))
     for key in options.fold_monitors:
-        index = problem.scalar_index("monitor", key)
-
-        def make_monitor_fold(previous, new, fraction, key=key):
-            b = np.zeros(n + 1)
-            b[n] = 1.0
-            c = _interpolate(previous.tangent, new.tangent, fraction)
-            return MonitorFoldTestFunction(key, b, c, permc)
-        tests.append(TestFunction(
-            "fold", key, lambda s, i=index: float(np.dot(s.scalar_gradients[i], s.tangent)), make_monitor_fold))
-
+        tests.append(_monitor_fold_test(problem, key, permc))
     if options.detect_branch_points:
-        tests.append(TestFunction("branch_point", "branch_point", lambda s: float(s.det_sign_augmented)))
-
+        def augmented_sign(state: PointState) -> float:
+            return float(state.det_sign_augmented)
+        tests.append(TestFunction(SpecialKind.BRANCH_POINT, "branch_point", augmented_sign))
     for key in problem.event_names:
-        index = problem.scalar_index("event", key)
-        tests.append(TestFunction(
-            "event", key, lambda s, i=index: float(s.scalar_values[i]),
-            lambda previous, new, fraction, key=key: ScalarValue("event", key),
-            StopReason.EVENT if key in options.stop_events else None))
-
+        tests.append(_event_test(problem, key, key in options.stop_events))
     for value in options.p_targets:
-        tests.append(TestFunction(
-            "target", f"p={value:g}", lambda s, v=value: s.p - v,
-            lambda previous, new, fraction, v=value: ParameterValue(v)))
+        tests.append(_p_target_test(value))
     for key, values in options.monitor_targets.items():
-        index = problem.scalar_index("monitor", key)
         for value in values:
-            tests.append(TestFunction(
-                "target", f"{key}={value:g}", lambda s, i=index, v=value: float(s.scalar_values[i] - v),
-                lambda previous, new, fraction, key=key, v=value: ScalarValue("monitor", key, v)))
-
-    # bounds: detected as soon as the new point lies outside (also when starting on a bound)
-    for name, bound, outside in (("p_min", options.p_min, lambda a, b: b < 0.0),
-                                 ("p_max", options.p_max, lambda a, b: b > 0.0)):
+            tests.append(_monitor_target_test(problem, key, value))
+    for name, bound, lower in (("p_min", options.p_min, True), ("p_max", options.p_max, False)):
         if np.isfinite(bound):
-            tests.append(TestFunction(
-                "bound", name, lambda s, b=bound: s.p - b,
-                lambda previous, new, fraction, b=bound: ParameterValue(b), StopReason.PARAMETER_BOUND,
-                outside))
+            tests.append(_bound_test(name, bound, lower))
     return tests
 
 
-def _bisect(test: TestFunction, previous: PointState, new: PointState, ds: float, context,
+def _bisect(test: TestFunction, previous: PointState, new: PointState, ds: float, context: LocationContext,
             options: ContinuationOptions, reason: str = "") -> Location:
     """Bisection on the arclength s in (0, ds) with a full corrector at each trial point."""
     low, high = 0.0, float(ds)
@@ -210,7 +285,7 @@ def _bisect(test: TestFunction, previous: PointState, new: PointState, ds: float
     return Location(test, state, s, converged, message, iterations)
 
 
-def locate(test: TestFunction, previous: PointState, new: PointState, ds: float, context,
+def locate(test: TestFunction, previous: PointState, new: PointState, ds: float, context: LocationContext,
            options: ContinuationOptions) -> Location:
     """Locate the zero of ``test`` between two consecutive points.
 
@@ -221,7 +296,7 @@ def locate(test: TestFunction, previous: PointState, new: PointState, ds: float,
         Consecutive points between which the test function changed sign.
     ds : float
         Arclength step from ``previous`` to ``new``.
-    context : object
+    context : LocationContext
         Provides ``problem``, ``theta``, ``metric``, ``complete_state(previous, result)``
         (builds a PointState from a converged NewtonResult) and ``trial_state(previous, s)``
         (corrected point at arclength s from ``previous``, or None).
@@ -248,7 +323,8 @@ def locate(test: TestFunction, previous: PointState, new: PointState, ds: float,
             s = context.metric.dot(previous.tangent, state.x - previous.x)
             slack = 0.1 * ds
             if -slack <= s <= ds + slack:
-                extra = constraint.extra() if hasattr(constraint, "extra") else {}
+                extra_of = getattr(constraint, "extra", None)
+                extra: Dict[str, Any] = extra_of() if extra_of is not None else {}
                 return Location(test, state, float(s), True,
                                 f"located by augmented Newton ({result.iterations} iterations)",
                                 result.iterations, extra)

@@ -20,7 +20,7 @@ from .newton import NewtonResult, bordered_newton, natural_newton
 from .options import ContinuationOptions
 from .predictor import compute_tangent, tangent_predictor
 from .problem import Problem
-from .results import Branch, BranchPoint, SpecialPoint, StopContinuation, StopReason
+from .results import Branch, BranchPoint, SpecialKind, SpecialLabel, SpecialPoint, StopContinuation, StopReason
 from .state import PointState
 from .stepcontrol import grow_step, shrink_step, step_rejection
 
@@ -77,7 +77,7 @@ class _Tracer:
         self.theta = theta
         self.metric = ArclengthMetric(problem.n, self.options.u_weights, self.options.p_weight)
         self.tests: List[TestFunction] = build_test_functions(problem, self.options)
-        self.target_names = {t.name for t in self.tests if t.kind == "target"}
+        self.target_names = {t.label for t in self.tests if t.kind is SpecialKind.TARGET}
         known = [i for i, other in enumerate(self.branch.problems) if other is problem]
         if not known:
             self.branch.problems.append(problem)
@@ -123,7 +123,7 @@ class _Tracer:
         return self.complete_state(previous, result)
 
     # ------------------------------------------------------------------ recording
-    def record(self, state: PointState, step_size: float, special: str = "") -> int:
+    def record(self, state: PointState, step_size: float, special: Optional[SpecialLabel] = None) -> int:
         """Append a point to the branch; returns its index."""
         problem, theta = self.problem, self.theta
         monitors = problem.monitor_values(state.u, state.p, theta, state.scalar_values)
@@ -147,22 +147,24 @@ class _Tracer:
     def record_special(self, location: Location) -> Optional[StopReason]:
         """Insert a located special point; returns a stop reason if it ends the branch."""
         test, state = location.test, location.state
-        index = self.record(state, location.arclength, f"{test.kind}:{test.name}")
+        label = SpecialLabel(kind=test.kind, name=test.name, value=test.target, p=float(state.p),
+                             arclength=float(location.arclength), residual_norm=float(state.residual_norm),
+                             located=location.located)
+        index = self.record(state, location.arclength, label)
         point = self.branch.points[index]
         self.branch.special_points.append(SpecialPoint(
-            kind=test.kind, name=test.name, index=index, u=state.u, p=float(state.p),
-            monitors=dict(point.monitors), tangent=state.tangent, residual_norm=float(state.residual_norm),
-            located=location.located, message=location.message, newton_iterations=location.iterations,
+            special=label, index=index, u=state.u, p=float(state.p), monitors=dict(point.monitors),
+            tangent=state.tangent, message=location.message, newton_iterations=location.iterations,
             extra=location.extra))
         self.statistics["special_points"] += 1
         if not location.located:
             self.statistics["location_failures"] += 1
         if self.options.verbose:
-            print(f"  special {test.kind}:{test.name} at p={state.p:.10g} ({location.message})")
+            print(f"  special {label.label} at p={state.p:.10g} ({location.message})")
         if test.stop_reason is not None:
             return test.stop_reason
-        if test.kind == "target" and self.options.stop_at_targets:
-            self.targets_reached.add(test.name)
+        if test.kind is SpecialKind.TARGET and self.options.stop_at_targets:
+            self.targets_reached.add(test.label)
             if self.targets_reached >= self.target_names:
                 return StopReason.TARGET_REACHED
         return None
@@ -337,7 +339,7 @@ class _Tracer:
                     for location in locations:
                         reason = self.record_special(location)
                         if reason is not None:
-                            raise _Stop(reason, f"{location.test.kind} {location.test.name!r} reached at "
+                            raise _Stop(reason, f"{location.test.kind.value} {location.test.name!r} reached at "
                                                 f"p={location.state.p:.10g}")
                     self.record(new, ds_used)
                     if options.verbose:

@@ -2,16 +2,39 @@
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Dict, List, Optional
+from typing import TYPE_CHECKING, Any, Dict, List, Optional, Sequence, Union
 
 import numpy as np
 
-__all__ = ["StopReason", "StopContinuation", "SpecialPoint", "BranchPoint", "Branch", "SPECIAL_KINDS"]
+from ._typing import FloatArray, IntArray
 
-#: Kinds of special points.
-SPECIAL_KINDS = ("fold", "event", "target", "branch_point", "bound")
+if TYPE_CHECKING:
+    import xarray
+
+    from .problem import Problem
+
+__all__ = ["StopReason", "StopContinuation", "SpecialKind", "SpecialLabel", "SpecialPoint", "BranchPoint",
+           "Branch", "SPECIAL_KINDS"]
+
+
+class SpecialKind(str, Enum):
+    """Kinds of special points (a ``str`` enum: ``SpecialKind.FOLD == "fold"``)."""
+
+    FOLD = "fold"                  #: limit point of p (name 'p') or of a fold monitor (its name)
+    EVENT = "event"                #: zero of a problem event (the event name)
+    TARGET = "target"              #: a p or monitor value of the options (name 'p' or the monitor)
+    BRANCH_POINT = "branch_point"  #: sign change of det [[F_u, F_p], [t^T]] (name 'branch_point')
+    BOUND = "bound"                #: p_min or p_max reached (name 'p_min' / 'p_max')
+
+    def __str__(self) -> str:
+        return self.value
+
+
+#: Kinds of special points (their string values).
+SPECIAL_KINDS = tuple(kind.value for kind in SpecialKind)
 
 
 class StopReason(str, Enum):
@@ -37,58 +60,123 @@ class StopContinuation(Exception):
     with :attr:`StopReason.CALLBACK`; the exception message becomes the stop message."""
 
 
+@dataclass(frozen=True)
+class SpecialLabel:
+    """What a special point is, where it was located and how precisely (immutable).
+
+    ``BranchPoint.special`` is a ``SpecialLabel`` for special points and ``None`` for
+    regular points; test it by its fields (:meth:`matches`), not by its :attr:`label` string.
+
+    Attributes
+    ----------
+    kind : SpecialKind
+    name : str
+        'p' or the monitor name for folds and targets, the event name for events,
+        'branch_point' for branch points, 'p_min' / 'p_max' for bounds.
+    value : float or None
+        The target value (targets) or the bound (bounds); None otherwise.
+    p : float
+        Parameter at which the point was located.
+    arclength : float
+        Arclength offset of the point from the previous regular point of the branch.
+    residual_norm : float
+        max|F| at the located point.
+    located : bool
+        False if the location failed (the point is then the best available solution, e.g.
+        the end of the bisection bracket; ``SpecialPoint.message`` says why).
+    """
+
+    kind: SpecialKind
+    name: str
+    value: Optional[float] = None
+    p: float = math.nan
+    arclength: float = math.nan
+    residual_norm: float = math.nan
+    located: bool = True
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "kind", SpecialKind(self.kind))
+
+    @property
+    def label(self) -> str:
+        """'kind:name', with '=value' for targets ('target:pressure=0.01', 'fold:p', 'bound:p_max')."""
+        if self.kind is SpecialKind.TARGET and self.value is not None:
+            return f"{self.kind.value}:{self.name}={self.value:g}"
+        return f"{self.kind.value}:{self.name}"
+
+    def matches(self, kind: Union[SpecialKind, str], name: Optional[str] = None) -> bool:
+        """True for this kind (and name, when given); ``kind`` may be given by its value ('fold')."""
+        return self.kind == kind and (name is None or self.name == name)
+
+    def __str__(self) -> str:
+        return self.label
+
+
 @dataclass
 class SpecialPoint:
     """A located special point (also stored as a point of the branch at ``index``).
 
     Attributes
     ----------
-    kind : str
-        One of 'fold', 'event', 'target', 'branch_point', 'bound'.
-    name : str
-        'p' or the monitor name for folds, the event name, 'p=value' / 'monitor=value' for
-        targets, 'branch_point', 'p_min' / 'p_max'.
+    special : SpecialLabel
+        Kind, name, target value, location and precision (also ``points[index].special``).
     index : int
         Index of the point in the branch.
     u : array
     p : float
     monitors : dict
     tangent : array (n + 1,)
-    residual_norm : float
-        max|F| at the point.
-    located : bool
-        False if the location failed (``message`` says why; the point is then the best
-        available solution, e.g. the end of the bisection bracket).
     message : str
+        How the point was located (or why the location failed).
     newton_iterations : int
         Iterations of the locating solve (or number of bisection trials).
     extra : dict
         Kind-specific data, e.g. null vectors at a fold.
     """
 
-    kind: str
-    name: str
+    special: SpecialLabel
     index: int
-    u: np.ndarray
+    u: FloatArray
     p: float
     monitors: Dict[str, float]
-    tangent: np.ndarray
-    residual_norm: float
-    located: bool = True
+    tangent: FloatArray
     message: str = ""
     newton_iterations: int = 0
-    extra: dict = field(default_factory=dict)
+    extra: Dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def kind(self) -> SpecialKind:
+        return self.special.kind
+
+    @property
+    def name(self) -> str:
+        """'p' or the monitor name (folds, targets), the event name, 'branch_point', 'p_min' / 'p_max'."""
+        return self.special.name
+
+    @property
+    def value(self) -> Optional[float]:
+        """Target value (targets), bound (bounds), else None."""
+        return self.special.value
+
+    @property
+    def located(self) -> bool:
+        return self.special.located
+
+    @property
+    def residual_norm(self) -> float:
+        """max|F| at the point."""
+        return self.special.residual_norm
 
     @property
     def label(self) -> str:
-        """'kind:name'."""
-        return f"{self.kind}:{self.name}"
+        """'kind:name' ('kind:name=value' for targets)."""
+        return self.special.label
 
-    def summary(self) -> dict:
+    def summary(self) -> Dict[str, Any]:
         """JSON-friendly summary (no arrays)."""
-        return {"kind": self.kind, "name": self.name, "index": int(self.index), "p": float(self.p),
-                "located": bool(self.located), "message": self.message,
-                "residual_norm": float(self.residual_norm),
+        return {"kind": self.kind.value, "name": self.name, "value": self.value, "label": self.label,
+                "index": int(self.index), "p": float(self.p), "located": bool(self.located),
+                "message": self.message, "residual_norm": float(self.residual_norm),
                 "monitors": {k: float(v) for k, v in self.monitors.items()}}
 
 
@@ -116,17 +204,17 @@ class BranchPoint:
         from the previous regular point).
     residual_norm : float
     callback_values : dict str -> float
-        Values returned by ``options.point_callback``.
-    special : str
-        '' for a regular point, else 'kind:name' of the special point.
+        Values returned by the ``point_callback`` hook.
+    special : SpecialLabel or None
+        None for a regular point, else what the special point is (kind, name, value, ...).
     problem_index : int
         Index into :attr:`Branch.problems` of the problem the point solves.
     theta : array
     """
 
-    u: np.ndarray
+    u: FloatArray
     p: float
-    tangent: np.ndarray
+    tangent: FloatArray
     monitors: Dict[str, float]
     det_sign_jacobian: int
     det_sign_augmented: int
@@ -135,9 +223,20 @@ class BranchPoint:
     step_size: float
     residual_norm: float
     callback_values: Dict[str, float] = field(default_factory=dict)
-    special: str = ""
+    special: Optional[SpecialLabel] = None
     problem_index: int = 0
-    theta: Optional[np.ndarray] = None
+    theta: Optional[FloatArray] = None
+
+    @property
+    def label(self) -> str:
+        """'' for a regular point, else the special point's label ('fold:p', 'target:p=2', ...)."""
+        return "" if self.special is None else self.special.label
+
+    def is_special(self, kind: Union[SpecialKind, str, None] = None, name: Optional[str] = None) -> bool:
+        """True for a special point (of this kind, and name, when given)."""
+        if self.special is None:
+            return False
+        return kind is None or self.special.matches(kind, name)
 
 
 class Branch:
@@ -160,42 +259,42 @@ class Branch:
         Problems the points solve (more than one after adaptations).
     """
 
-    def __init__(self, problems=None):
+    def __init__(self, problems: Optional[Sequence[Problem]] = None):
         self.points: List[BranchPoint] = []
         self.special_points: List[SpecialPoint] = []
         self.stop_reason: Optional[StopReason] = None
         self.stop_message: str = ""
         self.statistics: Dict[str, float] = {}
         self.timing: Dict[str, float] = {}
-        self.problems = list(problems or [])
+        self.problems: List[Problem] = list(problems or [])
 
     # ------------------------------------------------------------------ arrays
     def __len__(self) -> int:
         return len(self.points)
 
     @property
-    def p(self) -> np.ndarray:
+    def p(self) -> FloatArray:
         """Parameter at every point."""
         return np.array([point.p for point in self.points], dtype=float)
 
     @property
-    def u(self) -> List[np.ndarray]:
+    def u(self) -> List[FloatArray]:
         """u at every point (a list: lengths may differ after adaptations)."""
         return [point.u for point in self.points]
 
     @property
-    def tangents(self) -> List[np.ndarray]:
+    def tangents(self) -> List[FloatArray]:
         """Unit tangent at every point (list of arrays of length n + 1)."""
         return [point.tangent for point in self.points]
 
     @property
-    def monitors(self) -> Dict[str, np.ndarray]:
+    def monitors(self) -> Dict[str, FloatArray]:
         """Monitor name -> array over points."""
         names = list(self.points[0].monitors) if self.points else []
         return {name: np.array([pt.monitors.get(name, np.nan) for pt in self.points]) for name in names}
 
     @property
-    def callback_values(self) -> Dict[str, np.ndarray]:
+    def callback_values(self) -> Dict[str, FloatArray]:
         """point_callback key -> array over points (NaN where missing)."""
         names: List[str] = []
         for point in self.points:
@@ -204,69 +303,77 @@ class Branch:
                 for name in names}
 
     @property
-    def det_sign_jacobian(self) -> np.ndarray:
+    def det_sign_jacobian(self) -> IntArray:
         """sign det F_u at every point."""
         return np.array([point.det_sign_jacobian for point in self.points], dtype=int)
 
     @property
-    def det_sign_augmented(self) -> np.ndarray:
+    def det_sign_augmented(self) -> IntArray:
         """sign det [[F_u, F_p], [t^T]] at every point."""
         return np.array([point.det_sign_augmented for point in self.points], dtype=int)
 
     @property
-    def det_sign_monitors(self) -> Dict[str, np.ndarray]:
+    def det_sign_monitors(self) -> Dict[str, IntArray]:
         """Fold monitor -> sign det [[F_u, F_p], [m_u, m_p]] over points."""
         names = list(self.points[0].det_sign_monitors) if self.points else []
         return {name: np.array([pt.det_sign_monitors.get(name, 0) for pt in self.points], dtype=int)
                 for name in names}
 
     @property
-    def newton_iterations(self) -> np.ndarray:
+    def newton_iterations(self) -> IntArray:
         return np.array([point.newton_iterations for point in self.points], dtype=int)
 
     @property
-    def step_size(self) -> np.ndarray:
+    def step_size(self) -> FloatArray:
         return np.array([point.step_size for point in self.points], dtype=float)
 
     @property
-    def residual_norm(self) -> np.ndarray:
+    def residual_norm(self) -> FloatArray:
         return np.array([point.residual_norm for point in self.points], dtype=float)
 
     @property
-    def special(self) -> np.ndarray:
-        """'' for regular points, 'kind:name' for special points."""
-        return np.array([point.special for point in self.points], dtype=object)
+    def special(self) -> List[Optional[SpecialLabel]]:
+        """``BranchPoint.special`` at every point (None for regular points)."""
+        return [point.special for point in self.points]
 
     @property
-    def n_unknowns(self) -> np.ndarray:
+    def labels(self) -> List[str]:
+        """'' for regular points, the label ('fold:p', 'target:p=2', ...) for special points."""
+        return [point.label for point in self.points]
+
+    @property
+    def n_unknowns(self) -> IntArray:
         return np.array([point.u.size for point in self.points], dtype=int)
 
-    def special_points_of_kind(self, kind: str, name: Optional[str] = None) -> List[SpecialPoint]:
-        """Special points of a kind (and optionally a name), in branch order."""
-        return [sp for sp in self.special_points if sp.kind == kind and (name is None or sp.name == name)]
+    def special_points_of_kind(self, kind: Union[SpecialKind, str], name: Optional[str] = None,
+                               value: Optional[float] = None) -> List[SpecialPoint]:
+        """Special points of a kind (and optionally a name and a target value), in branch order."""
+        return [sp for sp in self.special_points if sp.special.matches(kind, name)
+                and (value is None or sp.value == value)]
 
     @property
     def folds(self) -> List[SpecialPoint]:
         """Folds with respect to p (kind 'fold', name 'p')."""
-        return self.special_points_of_kind("fold", "p")
+        return self.special_points_of_kind(SpecialKind.FOLD, "p")
 
     @property
     def branch_points(self) -> List[SpecialPoint]:
-        return self.special_points_of_kind("branch_point")
+        return self.special_points_of_kind(SpecialKind.BRANCH_POINT)
 
     # ------------------------------------------------------------------ export
-    def to_dataset(self):
+    def to_dataset(self) -> xarray.Dataset:
         """xarray.Dataset with dimension ``point``.
 
         Variables: ``p``, one per monitor, ``det_sign_jacobian``, ``det_sign_augmented``,
         ``det_sign_fold_<monitor>``, ``step_size``, ``newton_iterations``, ``residual_norm``,
-        ``n_unknowns``, ``problem_index``, ``special`` (string), and the point-callback values
+        ``n_unknowns``, ``problem_index``, ``special`` (the label string, '' for regular
+        points), and the point-callback values
         (prefixed ``callback_`` on a name clash).  Attributes: ``stop_reason``,
         ``stop_message``, ``special_points`` (JSON list), ``statistics`` and ``timing`` (JSON).
         """
         import xarray as xr
 
-        variables = {
+        variables: Dict[str, Any] = {
             "p": ("point", self.p),
             "det_sign_jacobian": ("point", self.det_sign_jacobian.astype(np.int8)),
             "det_sign_augmented": ("point", self.det_sign_augmented.astype(np.int8)),
@@ -275,12 +382,12 @@ class Branch:
             "residual_norm": ("point", self.residual_norm),
             "n_unknowns": ("point", self.n_unknowns),
             "problem_index": ("point", np.array([pt.problem_index for pt in self.points], dtype=int)),
-            "special": ("point", np.array([pt.special for pt in self.points], dtype=str)),
+            "special": ("point", np.array(self.labels, dtype=str)),
         }
         for name, values in self.monitors.items():
             variables[name] = ("point", values)
-        for name, values in self.det_sign_monitors.items():
-            variables[f"det_sign_fold_{name}"] = ("point", values.astype(np.int8))
+        for name, signs in self.det_sign_monitors.items():
+            variables[f"det_sign_fold_{name}"] = ("point", signs.astype(np.int8))
         for name, values in self.callback_values.items():
             key = name if name not in variables else f"callback_{name}"
             variables[key] = ("point", values)

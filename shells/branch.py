@@ -29,7 +29,7 @@ import casadi as ca
 import numpy as np
 import xarray as xr
 
-from continuation import ContinuationOptions, Problem, continuation
+from continuation import ContinuationOptions, Problem, SpecialKind, continuation
 
 from .adapt import adapted_nodes
 from .interpolate import prolongate
@@ -280,15 +280,15 @@ def _polish_special_points(branch, controller: _MeshController, settings: Branch
     """Bring special points whose error estimate exceeds tol within it (see _MeshController.polish)."""
     for point in branch.points:
         values = point.callback_values
-        exact_stop = point.special == "event:pressure_low"  # pin the end exactly at DeltaP_hat = pressure_stop
+        exact_stop = point.is_special(SpecialKind.EVENT, "pressure_low")  # pin the end exactly at DeltaP_hat = pressure_stop
         if not point.special or (values.get("curve_error", 0.0) <= settings.tol and not exact_stop):
             continue
         if exact_stop:
             controller.polish(point, "pressure", settings.pressure_stop, refine=False)
             continue
-        if point.special.startswith("target:pressure=") or point.special == "event:pressure_low":
+        if point.is_special(SpecialKind.TARGET, "pressure"):
             controller.polish(point, "pressure", point.monitors["pressure"])
-        elif point.special.startswith("target:p=") or point.special.startswith("bound:"):
+        elif point.is_special(SpecialKind.TARGET, "p") or point.is_special(SpecialKind.BOUND):
             controller.polish(point, "area_stretch", point.p)
 
 

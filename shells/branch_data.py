@@ -6,6 +6,8 @@ import json
 import numpy as np
 import xarray as xr
 
+from continuation import SpecialKind
+
 from .mesh import graded_mesh
 from .profile import PROFILE_DESCRIPTIONS, PROFILE_UNITS, profile_on_grid
 
@@ -13,14 +15,14 @@ __all__ = ["branch_dataset", "critical_extrapolation"]
 
 PROFILE_VARIABLES = ("r", "z", "psi", "lambda_s", "lambda_phi", "sigma_s", "sigma_phi")
 SPECIAL_NAMES = {
-    "fold:pressure": "pressure_fold",
-    "fold:volume_stretch": "volume_fold",
-    "fold:p": "area_fold",
-    "event:pressure_low": "pressure_stop",
-    "event:apex_stress_low": "apex_stress_stop",
-    "bound:p_max": "stretch_max",
-    "bound:p_min": "flat_disc_bound",
-    "branch_point:branch_point": "branch_point",
+    (SpecialKind.FOLD, "pressure"): "pressure_fold",
+    (SpecialKind.FOLD, "volume_stretch"): "volume_fold",
+    (SpecialKind.FOLD, "p"): "area_fold",
+    (SpecialKind.EVENT, "pressure_low"): "pressure_stop",
+    (SpecialKind.EVENT, "apex_stress_low"): "apex_stress_stop",
+    (SpecialKind.BOUND, "p_max"): "stretch_max",
+    (SpecialKind.BOUND, "p_min"): "flat_disc_bound",
+    (SpecialKind.BRANCH_POINT, "branch_point"): "branch_point",
 }
 
 
@@ -39,15 +41,15 @@ def _label(point, pressure_neighbours) -> str:
     special = point.special
     if not special:
         return ""
-    name = SPECIAL_NAMES.get(special)
+    name = SPECIAL_NAMES.get((special.kind, special.name))
     if name == "pressure_fold":
         lo, hi = pressure_neighbours
         return "pressure_maximum" if point.monitors["pressure"] >= max(lo, hi) else "pressure_minimum"
     if name is not None:
         return name
-    if special.startswith("target:"):
-        return special[len("target:"):].replace("p=", "area_stretch=")
-    return special
+    if special.kind is SpecialKind.TARGET:
+        return f"{'area_stretch' if special.name == 'p' else special.name}={special.value:g}"
+    return special.label
 
 
 def _derivatives(problems, point):
@@ -172,9 +174,9 @@ def _add_critical(ds, branches, derivs, ordered):
     if "deflation" not in branches:
         return
     defl = branches["deflation"]
-    reached = str(defl.stop_reason) == "event" and defl.points and defl.points[-1].special == "event:pressure_low"
+    reached = str(defl.stop_reason) == "event" and defl.points and defl.points[-1].is_special(SpecialKind.EVENT, "pressure_low")
     picks = [i for i, (name, _, pt) in enumerate(ordered)
-             if name == "deflation" and (pt.special.startswith("target:pressure") or pt.special == "event:pressure_low")]
+             if name == "deflation" and (pt.is_special(SpecialKind.TARGET, "pressure") or pt.is_special(SpecialKind.EVENT, "pressure_low"))]
     if len(picks) < 2:
         ds.attrs["critical_area_stretch"] = float("nan")
         ds.attrs["critical_area_stretch_error"] = float("nan")

@@ -205,7 +205,7 @@ def test_bratu_fold_located_and_second_order_convergent():
         assert np.linalg.svd(J.toarray(), compute_uv=False)[-1] < 1e-10
         assert abs(fold.tangent[-1]) < 1e-8  # dp/ds = 0 at the fold
         # the fold is stored in the branch at its index and F_u changes sign there
-        assert branch.p[fold.index] == fold.p and branch.special[fold.index] == "fold:p"
+        assert branch.p[fold.index] == fold.p and branch.labels[fold.index] == "fold:p"
         signs = branch.det_sign_jacobian
         assert signs[fold.index - 1] == -signs[fold.index + 1]
         assert fold.monitors["u_mid"] == pytest.approx(U_MID_FOLD, abs=1e-3)
@@ -308,7 +308,7 @@ def test_pitchfork_branch_point_detected():
     assert bp.located and abs(bp.p) < 1e-9 and abs(bp.u[0]) < 1e-12
     assert not branch.folds
     assert branch.stop_reason is StopReason.PARAMETER_BOUND
-    assert branch.p[-1] == pytest.approx(1.0, abs=1e-14) and branch.special[-1] == "bound:p_max"
+    assert branch.p[-1] == pytest.approx(1.0, abs=1e-14) and branch.labels[-1] == "bound:p_max"
     aug = branch.det_sign_augmented
     assert aug[bp.index - 1] == -aug[bp.index + 1]
 
@@ -334,18 +334,19 @@ def test_events_and_targets_located_exactly():
     assert abs(event.monitors["u_mid"] - 0.5) < 1e-10
     assert np.max(np.abs(problem.residual(event.u, event.p))) < 1e-10
     for value in (1.0, 2.0, 3.0):  # on the lower and the upper branch
-        hits = branch.special_points_of_kind("target", f"p={value:g}")
+        hits = branch.special_points_of_kind("target", "p", value)
         assert len(hits) == 2
         for hit in hits:
             assert hit.p == pytest.approx(value, abs=1e-13)
             assert np.max(np.abs(problem.residual(hit.u, hit.p))) < 1e-10
-    hits = branch.special_points_of_kind("target", "u_mid=2")
+    hits = branch.special_points_of_kind("target", "u_mid", 2.0)
     assert len(hits) == 1 and abs(hits[0].monitors["u_mid"] - 2.0) < 1e-10
     # inserted as points of the branch, in order along the branch
     indices = [sp.index for sp in branch.special_points]
     assert indices == sorted(indices)
     for sp in branch.special_points:
-        assert branch.p[sp.index] == sp.p and branch.special[sp.index] == sp.label
+        assert branch.p[sp.index] == sp.p and branch.labels[sp.index] == sp.label
+        assert branch.special[sp.index] is sp.special
     assert np.all(np.diff(branch.monitors["u_mid"]) > 0)
     assert branch.stop_reason is StopReason.MAX_STEPS
 
@@ -362,7 +363,7 @@ def test_event_with_theta_and_stop_event():
     branch = continuation(problem, [0.0], 0.0, ContinuationOptions(ds=0.1, max_steps=12, stop_events={"half"}),
                           theta=[3.0])
     assert branch.stop_reason is StopReason.EVENT
-    assert branch.p[-1] == pytest.approx(1 / 6, abs=1e-15) and branch.special[-1] == "event:half"
+    assert branch.p[-1] == pytest.approx(1 / 6, abs=1e-15) and branch.labels[-1] == "event:half"
     assert np.all(branch.p <= 1 / 6 + 1e-15)
 
 

@@ -56,9 +56,9 @@ def test_approach_to_the_critical_stretch_is_tracked_and_conditioned_as_expected
     problems = DroploonProblems(scene, shells.DEFAULT_DISCRETISATION, 1e-6)
     conds = {}
     for pt in tr.deflation.points:
-        if pt.special in ("target:pressure=0.01", "target:pressure=0.0001", "event:pressure_low"):
+        if pt.label in ("target:pressure=0.01", "target:pressure=0.0001", "event:pressure_low"):
             disc = problems.discretised(problems.nodes(pt.theta))
-            conds[pt.special] = condition_estimate(disc, pt.u, disc.theta("area_stretch", pt.p))
+            conds[pt.label] = condition_estimate(disc, pt.u, disc.theta("area_stretch", pt.p))
     assert conds["event:pressure_low"] > 100 * conds["target:pressure=0.01"]
     low = ds.pressure.values < 1e-3
     assert np.all(np.isfinite(ds.curve_error.values[low]))

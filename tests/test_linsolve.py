@@ -276,7 +276,7 @@ def test_engine_uses_the_solver_and_finds_the_same_fold():
         assert abs(other_fold.p - fold.p) < 1e-11
         assert abs(other_fold.monitors["pressure"] - fold.monitors["pressure"]) < 1e-11
         assert len(result.points) == len(branch.points)
-        np.testing.assert_array_equal([p.special for p in result.points], [p.special for p in branch.points])
+        np.testing.assert_array_equal([p.label for p in result.points], [p.label for p in branch.points])
     assert calls  # the custom factory was used
 
 
