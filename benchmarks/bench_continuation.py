@@ -28,7 +28,7 @@ sys.path.insert(0, str(HERE))
 from common import machine_info  # noqa: E402
 
 import shells  # noqa: E402
-from continuation import ContinuationOptions, SpecialKind, continuation  # noqa: E402
+from continuation import ContinuationOptions, LocateSettings, NewtonSettings, SpecialKind, continuation  # noqa: E402
 from shells.branch import DroploonProblems  # noqa: E402
 from shells.solve import Discretised, solve_discretised  # noqa: E402
 
@@ -42,7 +42,7 @@ def engine_branch(scene, ds, stretch_max=4.0, discretisation=None):
     problem = problems.problem(disc.intervals)
     options = ContinuationOptions(ds=ds, ds_max=ds, ds_min=1e-8, p_max=stretch_max, max_steps=100000,
                                   fold_monitors=("pressure", "volume_stretch"), permc_spec="NATURAL",
-                                  newton_tol=1e-9, newton_step_tol=1e-9)
+                                  newton=NewtonSettings(tol=1e-9, step_tol=1e-9), locate=LocateSettings(step_tol=1e-9))
     started = time.perf_counter()
     branch = continuation(problem, start.guess(1.0), 1.0, options, theta=problems.theta(start))
     return branch, time.perf_counter() - started
@@ -55,7 +55,7 @@ def engine_adaptive_branch(scene, discretisation, stretch_max=4.0):
     problem = problems.problem(discretisation.intervals)
     options = ContinuationOptions(ds=0.05, ds_max=0.25, ds_min=1e-8, p_max=stretch_max, p_targets=(1.5,),
                                   fold_monitors=("pressure", "volume_stretch"), permc_spec="NATURAL",
-                                  newton_tol=1e-9, newton_step_tol=1e-9)
+                                  newton=NewtonSettings(tol=1e-9, step_tol=1e-9), locate=LocateSettings(step_tol=1e-9))
     started = time.perf_counter()
     branch = continuation(problem, start.guess(1.0), 1.0, options, theta=problems.theta(start))
     elapsed = time.perf_counter() - started

@@ -11,6 +11,16 @@ Public contract
 ---------------
 Everything in ``__all__`` is the public API (what ``shells`` and users may rely on).
 
+Running
+    :func:`continuation`, :func:`natural_continuation`; hooks are keyword arguments
+    (``point_callback``, ``adapt``, ``needs_adaptation``, types :data:`PointCallback`,
+    :data:`AdaptHook`, :data:`AdaptationTest`) and may raise :class:`StopContinuation`.
+Problem and options
+    :class:`Problem`, :class:`ContinuationOptions` (numbers and flags only, frozen and
+    validated) with nested Newton settings: ``options.newton`` (:class:`NewtonSettings`, the
+    corrector) and ``options.locate`` (:class:`LocateSettings`, the location of special
+    points).
+
 Results
     :class:`Branch`, :class:`BranchPoint` (``point.special`` is a :class:`SpecialLabel`
     or None; ``point.label`` its display string), :class:`SpecialPoint`,
@@ -25,11 +35,15 @@ Linear algebra for structured solvers
 Errors
     :class:`DroploonError` (base of all), :class:`SingularMatrixError` (a RuntimeError),
     :class:`InvalidInputError` and :class:`InvalidOptionError` (ValueErrors).
+Logging
+    the ``continuation`` logger hierarchy (``continuation.palc``, ``continuation.natural``):
+    DEBUG for every step and retry, INFO for special points, adaptations and branch ends.
 
 Modules
 -------
 problem      Problem (CasADi AD once per problem), Linearization
-options      ContinuationOptions (validated)
+options      ContinuationOptions, NewtonSettings, LocateSettings (validated)
+hooks        Hooks and the types of the run's callables
 errors       DroploonError and the engine's errors
 linalg       factorisation protocol, sparse LU, determinant sign, bordered assembly
 sparse_ad    sparse_jacobian
@@ -45,6 +59,7 @@ natural      :func:`natural_continuation`
 results      Branch, BranchPoint, SpecialPoint, SpecialLabel, SpecialKind, StopReason
 """
 from .errors import DroploonError, InvalidInputError, InvalidOptionError, SingularMatrixError
+from .hooks import AdaptationTest, AdaptHook, PointCallback
 from .linalg import (
     BorderedAssembler,
     BorderedLU,
@@ -57,7 +72,7 @@ from .linalg import (
     superlu_solve,
 )
 from .natural import natural_continuation
-from .options import ContinuationOptions
+from .options import ContinuationOptions, LocateSettings, NewtonSettings
 from .palc import continuation
 from .problem import Problem
 from .results import (
@@ -74,8 +89,13 @@ from .sparse_ad import sparse_jacobian
 __all__ = [
     "Problem",
     "ContinuationOptions",
+    "NewtonSettings",
+    "LocateSettings",
     "continuation",
     "natural_continuation",
+    "PointCallback",
+    "AdaptHook",
+    "AdaptationTest",
     "Branch",
     "BranchPoint",
     "SpecialPoint",

@@ -314,9 +314,10 @@ def locate(test: TestFunction, previous: PointState, new: PointState, ds: float,
     guess = _interpolate(previous.x, new.x, fraction)
     constraint = test.make_constraint(previous, new, fraction)
     n = context.problem.n
+    settings = options.locate
     result = bordered_newton(context.problem, guess[:n], guess[n], context.theta, constraint,
-                             tol=options.locate_tol, step_tol=options.newton_step_tol,
-                             max_iter=options.locate_max_iter, permc_spec=options.permc_spec)
+                             tol=settings.tol, step_tol=settings.step_tol, max_iter=settings.max_iter,
+                             permc_spec=options.permc_spec, chord=settings.chord)
     if result.converged:
         state = context.complete_state(previous, result)
         if state is not None:

@@ -1,66 +1,155 @@
 """Options of the pseudo-arclength continuation engine.
 
-All numerical knobs live in one validated dataclass, :class:`ContinuationOptions`.
-Validation happens in ``__post_init__`` so that a bad option fails immediately with a
-``ValueError`` whose message names the option.  Checks that need the problem (names of
-monitors and events, the length of ``initial_tangent``) are done by
-:func:`continuation.palc.continuation` when the run starts.
+All numerical knobs live in validated frozen dataclasses of numbers and flags:
+:class:`ContinuationOptions` for a run, with two nested :class:`NewtonSettings` (the
+corrector, ``options.newton``, and the location of special points, ``options.locate``).
+Callables (point callback, adaptation) are not options: they are keyword arguments of
+:func:`continuation.continuation` and :func:`continuation.steps`.
+
+Validation happens in ``__post_init__`` so that a bad option fails immediately with an
+:class:`~continuation.InvalidOptionError` (a ``ValueError``) whose message names the option,
+e.g. ``ContinuationOptions.newton.tol must be a positive finite number, got 0.0``.  Checks
+that need the problem (names of monitors and events, the length of ``initial_tangent``) are
+done when the run starts.
 """
 from __future__ import annotations
 
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Optional, Sequence
+from typing import Any, Collection, Dict, Mapping, NoReturn, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-__all__ = ["ContinuationOptions", "PERMC_SPECS"]
+from ._typing import FloatArray
+from .errors import InvalidOptionError
+
+__all__ = ["ContinuationOptions", "NewtonSettings", "LocateSettings", "PERMC_SPECS"]
 
 #: Column orderings accepted by :func:`scipy.sparse.linalg.splu`.
 PERMC_SPECS = ("NATURAL", "MMD_ATA", "MMD_AT_PLUS_A", "COLAMD")
 
 
-def _fail(name: str, requirement: str, value: Any) -> None:
-    raise ValueError(f"ContinuationOptions.{name} {requirement}, got {value!r}")
+def _fail(owner: str, name: str, requirement: str, value: Any) -> NoReturn:
+    raise InvalidOptionError(f"{owner}.{name} {requirement}, got {value!r}")
 
 
-def _check_positive(name: str, value: Any) -> float:
+def _check_positive(owner: str, name: str, value: Any) -> float:
     try:
         number = float(value)
     except (TypeError, ValueError):
-        _fail(name, "must be a positive number", value)
+        _fail(owner, name, "must be a positive number", value)
     if not math.isfinite(number) or number <= 0.0:
-        _fail(name, "must be a positive finite number", value)
+        _fail(owner, name, "must be a positive finite number", value)
     return number
 
 
-def _check_int(name: str, value: Any, minimum: int) -> int:
+def _check_int(owner: str, name: str, value: Any, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        _fail(name, f"must be an integer >= {minimum}", value)
+        _fail(owner, name, f"must be an integer >= {minimum}", value)
     if value < minimum:
-        _fail(name, f"must be an integer >= {minimum}", value)
+        _fail(owner, name, f"must be an integer >= {minimum}", value)
     return int(value)
 
 
-def _check_callable(name: str, value: Any) -> None:
-    if value is not None and not callable(value):
-        _fail(name, "must be callable or None", value)
+def _check_bool(owner: str, name: str, value: Any) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        _fail(owner, name, "must be a bool", value)
+    return bool(value)
 
 
-def _check_finite_values(name: str, values: Any) -> tuple:
+def _check_finite_values(owner: str, name: str, values: Any) -> Tuple[float, ...]:
     try:
         numbers = tuple(float(v) for v in np.atleast_1d(np.asarray(values, dtype=float)))
     except (TypeError, ValueError):
-        _fail(name, "must be a sequence of finite numbers", values)
+        _fail(owner, name, "must be a sequence of finite numbers", values)
     if not all(math.isfinite(v) for v in numbers):
-        _fail(name, "must contain finite numbers only", values)
+        _fail(owner, name, "must contain finite numbers only", values)
     return numbers
 
 
 @dataclass(frozen=True)
+class NewtonSettings:
+    """Settings of a Newton iteration of the engine (validated, immutable).
+
+    The defaults are those of the corrector, ``ContinuationOptions.newton`` (which also
+    gives the tolerances of the start at fixed p0 and of the re-convergence after an
+    adaptation).  :class:`LocateSettings` has the defaults of ``ContinuationOptions.locate``
+    (the augmented Newton solves that locate folds, events, targets and bounds).
+
+    Parameters
+    ----------
+    tol : float
+        Tolerance on the max-norm of the residual (and of the constraint row).
+    step_tol : float
+        Tolerance on the max-norm of the last Newton update.  Both tests must hold (or the
+        update must be below ``1e-2 step_tol`` with the residual within ``1e3 tol``: the
+        rounding floor of an ill-conditioned system).
+    max_iter : int
+        Iteration limit (linear solves) of one solve.
+    chord : bool
+        Reuse the factorisation while the Newton updates contract by at least 4 (chord
+        method, as in AUTO-07p); refactorise otherwise.
+
+    Raises
+    ------
+    InvalidOptionError
+        Naming the field, e.g. ``NewtonSettings.tol must be a positive finite number``
+        (``ContinuationOptions.newton.tol ...`` when given as a mapping to the options).
+    """
+
+    tol: float = 1e-10
+    step_tol: float = 1e-8
+    max_iter: int = 10
+    chord: bool = True
+
+    def __post_init__(self) -> None:
+        owner = type(self).__name__
+        object.__setattr__(self, "tol", _check_positive(owner, "tol", self.tol))
+        object.__setattr__(self, "step_tol", _check_positive(owner, "step_tol", self.step_tol))
+        object.__setattr__(self, "max_iter", _check_int(owner, "max_iter", self.max_iter, 1))
+        object.__setattr__(self, "chord", _check_bool(owner, "chord", self.chord))
+
+    def replace(self, **changes: Any) -> NewtonSettings:
+        """A validated copy with some fields changed."""
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class LocateSettings(NewtonSettings):
+    """:class:`NewtonSettings` with the defaults of ``ContinuationOptions.locate``: full Newton
+    (no chord) and up to 25 iterations for the augmented systems that locate special points."""
+
+    tol: float = 1e-10
+    step_tol: float = 1e-8
+    max_iter: int = 25
+    chord: bool = False
+
+
+def _newton_field(name: str, value: Any, default: NewtonSettings) -> NewtonSettings:
+    """Validate ``ContinuationOptions.<name>``: NewtonSettings, or a mapping of fields changed from
+    ``default``."""
+    if isinstance(value, NewtonSettings):
+        return value
+    if isinstance(value, Mapping):
+        known = {f.name for f in dataclasses.fields(NewtonSettings)}
+        unknown = sorted(set(value) - known)
+        if unknown:
+            _fail("ContinuationOptions", name, f"has no field(s) {unknown} (fields: {sorted(known)})", dict(value))
+        try:
+            return default.replace(**value)
+        except InvalidOptionError as error:
+            message = str(error).replace(f"{type(default).__name__}.", f"ContinuationOptions.{name}.", 1)
+            raise InvalidOptionError(message) from None
+    _fail("ContinuationOptions", name, f"must be a {type(default).__name__} (or a mapping of its fields)", value)
+
+
+@dataclass(frozen=True)
 class ContinuationOptions:
-    """Numerical options of :func:`continuation` and :func:`natural_continuation`.
+    """Numerical options of :func:`continuation`, :func:`steps` and :func:`natural_continuation`.
+
+    Numbers and flags only; the callables of a run (``point_callback``, ``adapt``,
+    ``needs_adaptation``) are keyword arguments of :func:`continuation` / :func:`steps`.
 
     Parameters
     ----------
@@ -74,24 +163,27 @@ class ContinuationOptions:
     ds_shrink : float
         Factor in (0, 1) applied to ``ds`` after a rejected step.
     easy_newton_iterations : int
-        The step grows when the corrector converged in at most this many iterations.
+        The step grows when the corrector converged in at most this many iterations (two
+        more with the chord corrector, which converges linearly).
     max_steps : int
         Maximal number of accepted continuation steps (located special points are extra).
     p_min, p_max : float
         Parameter window.  Leaving it locates the boundary exactly and stops the branch
         (``StopReason.PARAMETER_BOUND``).
-    newton_tol : float
-        Corrector tolerance on the max-norm of the residual (and of constraint rows).
-    newton_step_tol : float
-        Corrector tolerance on the max-norm of the last Newton update.  Both tests must hold.
-    newton_max_iter : int
-        Maximal number of corrector iterations (linear solves) per step.
+    newton : NewtonSettings
+        The corrector: tolerances on max|F| (and the arclength row) and on the last update,
+        iteration limit per step, chord method.  Default ``NewtonSettings()``
+        (``tol=1e-10, step_tol=1e-8, max_iter=10, chord=True``).  A mapping of fields to
+        change from the default is accepted (``newton={"tol": 1e-9}``).
     start_max_iter : int
-        Maximal number of Newton iterations for the initial solve at fixed ``p0`` and for the
-        re-convergence after an adaptation.
-    locate_tol, locate_max_iter : float, int
-        Tolerance and iteration limit of the augmented Newton solves that locate folds,
-        events, targets and bounds.
+        Iteration limit of the Newton solves at fixed p (with the tolerances of ``newton``):
+        the initial solve at ``p0`` and the re-convergence after an adaptation.
+    locate : NewtonSettings
+        The augmented Newton solves that locate folds, events, targets and bounds.  Default
+        ``LocateSettings()`` (``tol=1e-10, step_tol=1e-8, max_iter=25, chord=False``); a
+        mapping of fields to change from it is accepted.  The bisection trials (branch
+        points, failed augmented solves) use the corrector with
+        ``max(newton.max_iter, locate.max_iter)`` iterations.
     bisection_tol : float
         Arclength bracket width at which the bisection (branch points, and the fallback
         when an augmented Newton fails) stops.
@@ -132,31 +224,17 @@ class ContinuationOptions:
     stop_at_targets : bool
         End the branch (``StopReason.TARGET_REACHED``) once every target value has been
         reached at least once.
-    adapt : None or callable
-        ``adapt(u, p, tangent, theta)`` with ``tangent`` of length n + 1; returns ``None`` or
-        ``(problem, u, tangent_u, theta)`` (``tangent_u`` may be ``None``).  The engine
-        re-converges at fixed p on the returned problem and continues.
     adapt_every : int
-        Call ``adapt`` every this many accepted steps (0: never periodically).
-    needs_adaptation : None or callable
-        ``needs_adaptation(u, p, theta) -> bool``; when it returns True after an accepted step
-        ``adapt`` is called.
-    point_callback : None or callable
-        ``point_callback(u, p, theta) -> dict[str, float] | None`` recorded with every point.
-        Any user callable may raise :class:`continuation.StopContinuation` to end the branch
-        (``StopReason.CALLBACK``).
+        Call the ``adapt`` hook every this many accepted steps (0: never periodically).
     permc_spec : str
         Column ordering of ``scipy.sparse.linalg.splu`` (fixed for a run).
-    chord : bool
-        Corrector reuses its factorisation while the Newton updates contract (chord method,
-        as in AUTO-07p); special points are always located with full Newton.
-    verbose : bool
-        Print one line per accepted step.
 
     Notes
     -----
     The dataclass is frozen; use :meth:`replace` (or ``dataclasses.replace``) to derive
-    modified options, which are validated again.
+    modified options, which are validated again.  Progress is reported through the
+    ``logging`` loggers ``continuation.palc`` and ``continuation.natural`` (one DEBUG line
+    per step, INFO for special points and the end of a branch).
     """
 
     ds: float = 0.01
@@ -168,136 +246,129 @@ class ContinuationOptions:
     max_steps: int = 1000
     p_min: float = -math.inf
     p_max: float = math.inf
-    newton_tol: float = 1e-10
-    newton_step_tol: float = 1e-8
-    newton_max_iter: int = 10
+    newton: NewtonSettings = field(default_factory=NewtonSettings)
     start_max_iter: int = 50
-    locate_tol: float = 1e-10
-    locate_max_iter: int = 25
+    locate: NewtonSettings = field(default_factory=LocateSettings)
     bisection_tol: float = 1e-10
     bisection_max_iter: int = 80
     max_angle: float = 30.0
     max_step_ratio: float = 0.5
-    u_weights: Any = None
+    u_weights: Union[None, float, FloatArray] = None
     p_weight: float = 1.0
-    initial_tangent: Optional[Sequence[float]] = None
+    initial_tangent: Optional[FloatArray] = None
     detect_folds: bool = True
     detect_branch_points: bool = True
     fold_monitors: Sequence[str] = ()
-    stop_events: Any = frozenset()
+    stop_events: Collection[str] = frozenset()
     p_targets: Sequence[float] = ()
     monitor_targets: Mapping[str, Sequence[float]] = field(default_factory=dict)
     stop_at_targets: bool = False
-    adapt: Optional[Callable] = None
     adapt_every: int = 0
-    needs_adaptation: Optional[Callable] = None
-    point_callback: Optional[Callable] = None
     permc_spec: str = "COLAMD"
-    chord: bool = True
-    verbose: bool = False
 
     def __post_init__(self) -> None:
         # frozen dataclass: normalised values are stored with object.__setattr__
-        object.__setattr__(self, "ds", _check_positive("ds", self.ds))
-        object.__setattr__(self, "ds_min", _check_positive("ds_min", self.ds_min))
-        object.__setattr__(self, "ds_max", _check_positive("ds_max", self.ds_max))
+        owner = "ContinuationOptions"
+
+        def store(name: str, value: Any) -> None:
+            object.__setattr__(self, name, value)
+
+        store("ds", _check_positive(owner, "ds", self.ds))
+        store("ds_min", _check_positive(owner, "ds_min", self.ds_min))
+        store("ds_max", _check_positive(owner, "ds_max", self.ds_max))
         if self.ds_min > self.ds_max:
-            _fail("ds_min", f"must not exceed ds_max={self.ds_max!r}", self.ds_min)
+            _fail(owner, "ds_min", f"must not exceed ds_max={self.ds_max!r}", self.ds_min)
         if not (self.ds_min <= self.ds <= self.ds_max):
-            _fail("ds", f"must lie in [ds_min, ds_max] = [{self.ds_min!r}, {self.ds_max!r}]", self.ds)
-        object.__setattr__(self, "ds_growth", _check_positive("ds_growth", self.ds_growth))
+            _fail(owner, "ds", f"must lie in [ds_min, ds_max] = [{self.ds_min!r}, {self.ds_max!r}]", self.ds)
+        store("ds_growth", _check_positive(owner, "ds_growth", self.ds_growth))
         if self.ds_growth < 1.0:
-            _fail("ds_growth", "must be >= 1", self.ds_growth)
-        object.__setattr__(self, "ds_shrink", _check_positive("ds_shrink", self.ds_shrink))
+            _fail(owner, "ds_growth", "must be >= 1", self.ds_growth)
+        store("ds_shrink", _check_positive(owner, "ds_shrink", self.ds_shrink))
         if self.ds_shrink >= 1.0:
-            _fail("ds_shrink", "must lie in (0, 1)", self.ds_shrink)
-        object.__setattr__(self, "easy_newton_iterations",
-                           _check_int("easy_newton_iterations", self.easy_newton_iterations, 0))
-        object.__setattr__(self, "max_steps", _check_int("max_steps", self.max_steps, 0))
+            _fail(owner, "ds_shrink", "must lie in (0, 1)", self.ds_shrink)
+        store("easy_newton_iterations", _check_int(owner, "easy_newton_iterations", self.easy_newton_iterations, 0))
+        store("max_steps", _check_int(owner, "max_steps", self.max_steps, 0))
 
         for name in ("p_min", "p_max"):
-            value = getattr(self, name)
+            raw = getattr(self, name)
             try:
-                value = float(value)
+                value = float(raw)
             except (TypeError, ValueError):
-                _fail(name, "must be a number (or +-inf)", getattr(self, name))
+                _fail(owner, name, "must be a number (or +-inf)", raw)
             if math.isnan(value):
-                _fail(name, "must not be NaN", value)
-            object.__setattr__(self, name, value)
+                _fail(owner, name, "must not be NaN", value)
+            store(name, value)
         if not self.p_min < self.p_max:
-            _fail("p_min", f"must be smaller than p_max={self.p_max!r}", self.p_min)
+            _fail(owner, "p_min", f"must be smaller than p_max={self.p_max!r}", self.p_min)
 
-        for name in ("newton_tol", "newton_step_tol", "locate_tol", "bisection_tol"):
-            object.__setattr__(self, name, _check_positive(name, getattr(self, name)))
-        for name in ("newton_max_iter", "start_max_iter", "locate_max_iter", "bisection_max_iter"):
-            object.__setattr__(self, name, _check_int(name, getattr(self, name), 1))
+        store("newton", _newton_field("newton", self.newton, NewtonSettings()))
+        store("locate", _newton_field("locate", self.locate, LocateSettings()))
+        store("bisection_tol", _check_positive(owner, "bisection_tol", self.bisection_tol))
+        for name in ("start_max_iter", "bisection_max_iter"):
+            store(name, _check_int(owner, name, getattr(self, name), 1))
 
-        object.__setattr__(self, "max_angle", _check_positive("max_angle", self.max_angle))
+        store("max_angle", _check_positive(owner, "max_angle", self.max_angle))
         if self.max_angle > 180.0:
-            _fail("max_angle", "must be an angle in degrees in (0, 180]", self.max_angle)
-        object.__setattr__(self, "max_step_ratio", _check_positive("max_step_ratio", self.max_step_ratio))
+            _fail(owner, "max_angle", "must be an angle in degrees in (0, 180]", self.max_angle)
+        store("max_step_ratio", _check_positive(owner, "max_step_ratio", self.max_step_ratio))
 
         if self.u_weights is not None:
             weights = np.asarray(self.u_weights, dtype=float)
             if weights.ndim > 1 or weights.size == 0 or not np.all(np.isfinite(weights)) or np.any(weights <= 0):
-                _fail("u_weights", "must be None, a positive float or a 1-D array of positive floats",
+                _fail(owner, "u_weights", "must be None, a positive float or a 1-D array of positive floats",
                       self.u_weights)
-            object.__setattr__(self, "u_weights", float(weights) if weights.ndim == 0 else weights.copy())
-        object.__setattr__(self, "p_weight", _check_positive("p_weight", self.p_weight))
+            store("u_weights", float(weights) if weights.ndim == 0 else weights.copy())
+        store("p_weight", _check_positive(owner, "p_weight", self.p_weight))
 
         if self.initial_tangent is not None:
             tangent = np.asarray(self.initial_tangent, dtype=float)
             if tangent.ndim != 1 or tangent.size < 2 or not np.all(np.isfinite(tangent)) \
                     or not np.any(tangent != 0.0):
-                _fail("initial_tangent", "must be a finite nonzero 1-D array of length n + 1",
+                _fail(owner, "initial_tangent", "must be a finite nonzero 1-D array of length n + 1",
                       self.initial_tangent)
-            object.__setattr__(self, "initial_tangent", tangent.copy())
+            store("initial_tangent", tangent.copy())
 
-        for name in ("detect_folds", "detect_branch_points", "stop_at_targets", "verbose", "chord"):
-            if not isinstance(getattr(self, name), (bool, np.bool_)):
-                _fail(name, "must be a bool", getattr(self, name))
-            object.__setattr__(self, name, bool(getattr(self, name)))
+        for name in ("detect_folds", "detect_branch_points", "stop_at_targets"):
+            store(name, _check_bool(owner, name, getattr(self, name)))
 
-        if isinstance(self.fold_monitors, str):
-            object.__setattr__(self, "fold_monitors", (self.fold_monitors,))
+        monitors: Any = self.fold_monitors
+        if isinstance(monitors, str):
+            monitors = (monitors,)
         try:
-            object.__setattr__(self, "fold_monitors", tuple(self.fold_monitors))
+            monitors = tuple(monitors)
         except TypeError:
-            _fail("fold_monitors", "must be a sequence of monitor names", self.fold_monitors)
-        if not all(isinstance(name, str) for name in self.fold_monitors):
-            _fail("fold_monitors", "must contain monitor names (str)", self.fold_monitors)
+            _fail(owner, "fold_monitors", "must be a sequence of monitor names", self.fold_monitors)
+        if not all(isinstance(name, str) for name in monitors):
+            _fail(owner, "fold_monitors", "must contain monitor names (str)", self.fold_monitors)
+        store("fold_monitors", monitors)
 
-        if isinstance(self.stop_events, str):
-            object.__setattr__(self, "stop_events", {self.stop_events})
+        events: Any = self.stop_events
+        if isinstance(events, str):
+            events = {events}
         try:
-            object.__setattr__(self, "stop_events", frozenset(self.stop_events))
+            events = frozenset(events)
         except TypeError:
-            _fail("stop_events", "must be a set of event names", self.stop_events)
-        if not all(isinstance(name, str) for name in self.stop_events):
-            _fail("stop_events", "must contain event names (str)", self.stop_events)
+            _fail(owner, "stop_events", "must be a set of event names", self.stop_events)
+        if not all(isinstance(name, str) for name in events):
+            _fail(owner, "stop_events", "must contain event names (str)", self.stop_events)
+        store("stop_events", events)
 
-        object.__setattr__(self, "p_targets", _check_finite_values("p_targets", self.p_targets))
+        store("p_targets", _check_finite_values(owner, "p_targets", self.p_targets))
         if not isinstance(self.monitor_targets, Mapping):
-            _fail("monitor_targets", "must be a mapping monitor name -> sequence of values",
+            _fail(owner, "monitor_targets", "must be a mapping monitor name -> sequence of values",
                   self.monitor_targets)
-        targets = {}
+        targets: Dict[str, Tuple[float, ...]] = {}
         for name, values in self.monitor_targets.items():
             if not isinstance(name, str):
-                _fail("monitor_targets", "keys must be monitor names (str)", name)
-            targets[name] = _check_finite_values(f"monitor_targets[{name!r}]", values)
-        object.__setattr__(self, "monitor_targets", targets)
+                _fail(owner, "monitor_targets", "keys must be monitor names (str)", name)
+            targets[name] = _check_finite_values(owner, f"monitor_targets[{name!r}]", values)
+        store("monitor_targets", targets)
 
-        _check_callable("adapt", self.adapt)
-        _check_callable("needs_adaptation", self.needs_adaptation)
-        _check_callable("point_callback", self.point_callback)
-        object.__setattr__(self, "adapt_every", _check_int("adapt_every", self.adapt_every, 0))
-        if self.adapt is None and (self.adapt_every > 0 or self.needs_adaptation is not None):
-            _fail("adapt", "must be given when adapt_every > 0 or needs_adaptation is set", self.adapt)
-
+        store("adapt_every", _check_int(owner, "adapt_every", self.adapt_every, 0))
         if self.permc_spec not in PERMC_SPECS:
-            _fail("permc_spec", f"must be one of {PERMC_SPECS}", self.permc_spec)
+            _fail(owner, "permc_spec", f"must be one of {PERMC_SPECS}", self.permc_spec)
 
-    def replace(self, **changes) -> "ContinuationOptions":
+    def replace(self, **changes: Any) -> ContinuationOptions:
         """A validated copy with some options changed (the options are immutable)."""
         return dataclasses.replace(self, **changes)
 

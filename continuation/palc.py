@@ -4,17 +4,23 @@ One step: tangent predictor -> bordered Newton corrector -> tangent at the new p
 (from the LU of the corrector's last iteration, refined once, which also gives every
 determinant sign) -> branch-jump guard -> event detection and location -> record ->
 optional adaptation -> step-size update.
+
+Progress is logged to the ``continuation.palc`` logger (DEBUG: every step and retry;
+INFO: special points, adaptations and the end of the branch).
 """
 from __future__ import annotations
 
+import logging
 import time
-from typing import List, Optional
+from typing import Dict, List, Optional, Set, Tuple
 
 import numpy as np
 
+from ._typing import ArrayLike, FloatArray
 from .constraints import ArclengthConstraint
+from .errors import InvalidInputError, InvalidOptionError, SingularMatrixError
 from .events import Location, TestFunction, build_test_functions, locate
-from .linalg import SingularMatrixError
+from .hooks import AdaptationTest, AdaptHook, Hooks, PointCallback
 from .metric import ArclengthMetric
 from .newton import NewtonResult, bordered_newton, natural_newton
 from .options import ContinuationOptions
@@ -24,7 +30,9 @@ from .results import Branch, BranchPoint, SpecialKind, SpecialLabel, SpecialPoin
 from .state import PointState
 from .stepcontrol import grow_step, shrink_step, step_rejection
 
-__all__ = ["continuation", "validate_run"]
+__all__ = ["continuation", "validate_run", "check_start"]
+
+logger = logging.getLogger(__name__)
 
 _STATISTICS = ("steps_accepted", "retries", "rejected_newton", "rejected_singular", "rejected_angle",
                "rejected_distance", "newton_iterations", "special_points", "location_failures",
@@ -40,43 +48,59 @@ class _Stop(Exception):
 
 
 def validate_run(problem: Problem, options: ContinuationOptions) -> None:
-    """Check that names in ``options`` exist in ``problem`` (ValueError otherwise)."""
+    """Check that names in ``options`` exist in ``problem`` (InvalidOptionError otherwise)."""
     if not isinstance(problem, Problem):
-        raise ValueError(f"problem must be a continuation.Problem, got {type(problem).__name__}")
+        raise InvalidInputError(f"problem must be a continuation.Problem, got {type(problem).__name__}")
     for key in options.fold_monitors:
         if key not in problem.differentiable_monitors:
-            raise ValueError(f"ContinuationOptions.fold_monitors: {key!r} is not a differentiable (CasADi) "
-                             f"monitor of {problem.name}; available: {sorted(problem.differentiable_monitors)}")
+            raise InvalidOptionError(f"ContinuationOptions.fold_monitors: {key!r} is not a differentiable (CasADi) "
+                                     f"monitor of {problem.name}; available: {sorted(problem.differentiable_monitors)}")
     for key in options.monitor_targets:
         if key not in problem.differentiable_monitors:
-            raise ValueError(f"ContinuationOptions.monitor_targets: {key!r} is not a differentiable (CasADi) "
-                             f"monitor of {problem.name}; available: {sorted(problem.differentiable_monitors)}")
+            raise InvalidOptionError(f"ContinuationOptions.monitor_targets: {key!r} is not a differentiable (CasADi) "
+                                     f"monitor of {problem.name}; available: {sorted(problem.differentiable_monitors)}")
     for key in options.stop_events:
         if key not in problem.events:
-            raise ValueError(f"ContinuationOptions.stop_events: {key!r} is not an event of {problem.name}; "
-                             f"available: {sorted(problem.events)}")
+            raise InvalidOptionError(f"ContinuationOptions.stop_events: {key!r} is not an event of {problem.name}; "
+                                     f"available: {sorted(problem.events)}")
     if options.initial_tangent is not None and options.initial_tangent.size != problem.n + 1:
-        raise ValueError(f"ContinuationOptions.initial_tangent must have n + 1 = {problem.n + 1} elements, "
-                         f"got {options.initial_tangent.size}")
+        raise InvalidOptionError(f"ContinuationOptions.initial_tangent must have n + 1 = {problem.n + 1} elements, "
+                                 f"got {options.initial_tangent.size}")
+
+
+def check_start(options: Optional[ContinuationOptions]) -> ContinuationOptions:
+    """The options of a run (defaults for None); InvalidInputError for anything else."""
+    if options is None:
+        return ContinuationOptions()
+    if not isinstance(options, ContinuationOptions):
+        raise InvalidInputError(f"options must be a ContinuationOptions, got {type(options).__name__}")
+    return options
 
 
 class _Tracer:
     """State of one continuation run (problem may change through adaptation)."""
 
-    def __init__(self, problem: Problem, theta: np.ndarray, options: ContinuationOptions):
+    def __init__(self, problem: Problem, theta: FloatArray, options: ContinuationOptions, hooks: Hooks):
         self.options = options
+        self.hooks = hooks
         self.branch = Branch()
-        self.statistics = {key: 0 for key in _STATISTICS}
-        self.timing = {"start": 0.0, "steps": 0.0, "location": 0.0, "adaptation": 0.0}
-        self.targets_reached = set()
+        self.statistics: Dict[str, int] = {key: 0 for key in _STATISTICS}
+        self.timing: Dict[str, float] = {"start": 0.0, "steps": 0.0, "location": 0.0, "adaptation": 0.0}
+        self.targets_reached: Set[str] = set()
+        self.problem = problem
+        self.theta = theta
+        self.metric = ArclengthMetric(problem.n, options.u_weights, options.p_weight)
+        self.tests: List[TestFunction] = []
+        self.target_names: Set[str] = set()
+        self.problem_index = 0
         self._set_problem(problem, theta)
 
     # ------------------------------------------------------------------ problem
-    def _set_problem(self, problem: Problem, theta: np.ndarray) -> None:
+    def _set_problem(self, problem: Problem, theta: FloatArray) -> None:
         self.problem = problem
         self.theta = theta
         self.metric = ArclengthMetric(problem.n, self.options.u_weights, self.options.p_weight)
-        self.tests: List[TestFunction] = build_test_functions(problem, self.options)
+        self.tests = build_test_functions(problem, self.options)
         self.target_names = {t.label for t in self.tests if t.kind is SpecialKind.TARGET}
         known = [i for i, other in enumerate(self.branch.problems) if other is problem]
         if not known:
@@ -85,7 +109,7 @@ class _Tracer:
         self.problem_index = known[0]
 
     # ------------------------------------------------------------------ states
-    def make_state(self, result: NewtonResult, border_row: np.ndarray, orientation: int = 1) -> PointState:
+    def make_state(self, result: NewtonResult, border_row: FloatArray, orientation: int = 1) -> PointState:
         """PointState from a converged solve; raises SingularMatrixError if no tangent."""
         reuse = None
         if result.factorization is not None and result.factorization_row is not None and \
@@ -104,20 +128,20 @@ class _Tracer:
         except SingularMatrixError:
             return None
 
-    def correct(self, previous: PointState, ds: float, max_iter: int):
+    def correct(self, previous: PointState, ds: float, max_iter: int) -> Tuple[NewtonResult, FloatArray]:
         """Predictor + pseudo-arclength corrector; returns (NewtonResult, x_predicted)."""
         u_predicted, p_predicted = tangent_predictor(previous.u, previous.p, previous.tangent, ds)
         x_predicted = np.append(u_predicted, p_predicted)
         constraint = ArclengthConstraint(self.metric.row(previous.tangent), x_predicted)
-        options = self.options
+        settings = self.options.newton
         result = bordered_newton(self.problem, u_predicted, p_predicted, self.theta, constraint,
-                                 tol=options.newton_tol, step_tol=options.newton_step_tol,
-                                 max_iter=max_iter, permc_spec=options.permc_spec, chord=options.chord)
+                                 tol=settings.tol, step_tol=settings.step_tol, max_iter=max_iter,
+                                 permc_spec=self.options.permc_spec, chord=settings.chord)
         return result, x_predicted
 
     def trial_state(self, previous: PointState, s: float) -> Optional[PointState]:
         """Corrected point at arclength ``s`` from ``previous`` (bisection), or None."""
-        result, _ = self.correct(previous, s, max(self.options.newton_max_iter, self.options.locate_max_iter))
+        result, _ = self.correct(previous, s, max(self.options.newton.max_iter, self.options.locate.max_iter))
         if not result.converged:
             return None
         return self.complete_state(previous, result)
@@ -137,7 +161,7 @@ class _Tracer:
             step_size=float(step_size), residual_norm=float(state.residual_norm), special=special,
             problem_index=self.problem_index, theta=theta.copy())
         self.branch.points.append(point)
-        callback = self.options.point_callback
+        callback = self.hooks.point_callback
         if callback is not None:
             values = callback(state.u, state.p, theta)  # may raise StopContinuation
             if values is not None:
@@ -159,8 +183,7 @@ class _Tracer:
         self.statistics["special_points"] += 1
         if not location.located:
             self.statistics["location_failures"] += 1
-        if self.options.verbose:
-            print(f"  special {label.label} at p={state.p:.10g} ({location.message})")
+        logger.info("special point %s at p=%.10g (%s)", label.label, state.p, location.message)
         if test.stop_reason is not None:
             return test.stop_reason
         if test.kind is SpecialKind.TARGET and self.options.stop_at_targets:
@@ -170,10 +193,11 @@ class _Tracer:
         return None
 
     # ------------------------------------------------------------------ start
-    def start(self, u0: np.ndarray, p0: float, direction: int) -> PointState:
+    def start(self, u0: FloatArray, p0: float, direction: int) -> PointState:
         options = self.options
-        result = natural_newton(self.problem, u0, p0, self.theta, tol=options.newton_tol,
-                                step_tol=options.newton_step_tol, max_iter=options.start_max_iter,
+        settings = options.newton
+        result = natural_newton(self.problem, u0, p0, self.theta, tol=settings.tol,
+                                step_tol=settings.step_tol, max_iter=options.start_max_iter,
                                 permc_spec=options.permc_spec)
         n = self.problem.n
         if options.initial_tangent is not None:
@@ -185,8 +209,8 @@ class _Tracer:
             # F_u singular at p0 (e.g. starting on a fold): converge on the hyperplane through
             # (u0, p0) orthogonal to the supplied tangent instead of at fixed p
             constraint = ArclengthConstraint(border, np.append(u0, p0))
-            result = bordered_newton(self.problem, u0, p0, self.theta, constraint, tol=options.newton_tol,
-                                     step_tol=options.newton_step_tol, max_iter=options.start_max_iter,
+            result = bordered_newton(self.problem, u0, p0, self.theta, constraint, tol=settings.tol,
+                                     step_tol=settings.step_tol, max_iter=options.start_max_iter,
                                      permc_spec=options.permc_spec)
         if not result.converged:
             if result.singular:
@@ -204,13 +228,14 @@ class _Tracer:
         return state
 
     # ------------------------------------------------------------------ one step
-    def step(self, previous: PointState, ds: float):
+    def step(self, previous: PointState, ds: float) -> Tuple[PointState, float]:
         """Accepted (state, ds_used) after retries; raises _Stop at ds_min."""
         options = self.options
         while True:
-            result, x_predicted = self.correct(previous, ds, options.newton_max_iter)
+            result, x_predicted = self.correct(previous, ds, options.newton.max_iter)
             self.statistics["newton_iterations"] += result.iterations
-            failure, kind = None, "newton"
+            failure: Optional[str] = None
+            kind = "newton"
             if result.converged:
                 try:
                     state = self.make_state(result, self.metric.row(previous.tangent))
@@ -232,8 +257,7 @@ class _Tracer:
                     f"step rejected at ds_min={options.ds_min:g} from p={previous.p:.10g}: {failure} "
                     f"(last residual |F|_max={result.residual_norm:.3e}, {result.iterations} Newton iterations)"))
             self.statistics["retries"] += 1
-            if options.verbose:
-                print(f"  retry ds={new_ds:.3e}: {failure}")
+            logger.debug("retry ds=%.3e: %s", new_ds, failure)
             ds = new_ds
 
     def special_points(self, previous: PointState, new: PointState, ds: float) -> List[Location]:
@@ -246,50 +270,52 @@ class _Tracer:
 
     # ------------------------------------------------------------------ adaptation
     def maybe_adapt(self, state: PointState, n_steps: int) -> PointState:
-        options = self.options
-        if options.adapt is None:
+        options, hooks = self.options, self.hooks
+        if hooks.adapt is None:
             return state
         due = options.adapt_every > 0 and n_steps % options.adapt_every == 0
-        if not due and options.needs_adaptation is not None:
-            due = bool(options.needs_adaptation(state.u, state.p, self.theta))
+        if not due and hooks.needs_adaptation is not None:
+            due = bool(hooks.needs_adaptation(state.u, state.p, self.theta))
         if not due:
             return state
         clock = time.perf_counter()
-        output = options.adapt(state.u.copy(), state.p, state.tangent.copy(), self.theta.copy())
+        output = hooks.adapt(state.u.copy(), state.p, state.tangent.copy(), self.theta.copy())
         if output is None:
             self.timing["adaptation"] += time.perf_counter() - clock
             return state
         try:
-            new_problem, new_u, new_tangent_u, new_theta = output
+            new_problem, returned_u, returned_tangent_u, returned_theta = output
         except (TypeError, ValueError):
-            raise ValueError("options.adapt must return None or (problem, u, tangent_u, theta)")
+            raise InvalidInputError("the adapt hook must return None or (problem, u, tangent_u, theta)")
         validate_run(new_problem, options)
         if set(new_problem.monitor_names) != set(self.problem.monitor_names) or \
                 set(new_problem.event_names) != set(self.problem.event_names):
-            raise ValueError("options.adapt returned a problem with different monitor or event names")
-        new_theta = new_problem.check_theta(new_theta)
-        new_u = new_problem.check_u(new_u, "u returned by options.adapt")
+            raise InvalidInputError("the adapt hook returned a problem with different monitor or event names")
+        new_theta = new_problem.check_theta(returned_theta)
+        new_u = new_problem.check_u(returned_u, "u returned by the adapt hook")
         old_tangent = state.tangent
+        old_n = self.problem.n
         self._set_problem(new_problem, new_theta)
         n = new_problem.n
-        if new_tangent_u is not None:
-            new_tangent_u = np.asarray(new_tangent_u, dtype=float).ravel()
+        guess: Optional[FloatArray] = None
+        if returned_tangent_u is not None:
+            new_tangent_u = np.asarray(returned_tangent_u, dtype=float).ravel()
             if new_tangent_u.size != n:
-                raise ValueError(f"tangent_u returned by options.adapt must have {n} elements")
+                raise InvalidInputError(f"tangent_u returned by the adapt hook must have {n} elements")
             guess = self.metric.normalize(np.append(new_tangent_u, old_tangent[-1]))
             border, orientation = self.metric.row(guess), 1
         else:
-            guess = None
             border = np.zeros(n + 1)
             border[n] = 1.0
             orientation = -1 if old_tangent[-1] < 0 else 1
-        result = natural_newton(new_problem, new_u, state.p, new_theta, tol=options.newton_tol,
-                                step_tol=options.newton_step_tol, max_iter=options.start_max_iter,
+        settings = options.newton
+        result = natural_newton(new_problem, new_u, state.p, new_theta, tol=settings.tol,
+                                step_tol=settings.step_tol, max_iter=options.start_max_iter,
                                 permc_spec=options.permc_spec)
         if not result.converged and guess is not None:  # e.g. at a fold: keep the arclength constraint
             constraint = ArclengthConstraint(border, np.append(new_u, state.p))
             result = bordered_newton(new_problem, new_u, state.p, new_theta, constraint,
-                                     tol=options.newton_tol, step_tol=options.newton_step_tol,
+                                     tol=settings.tol, step_tol=settings.step_tol,
                                      max_iter=options.start_max_iter, permc_spec=options.permc_spec)
         if not result.converged:
             raise _Stop(StopReason.ADAPTATION_FAILED,
@@ -298,15 +324,16 @@ class _Tracer:
             new_state = self.make_state(result, border, orientation)
         except SingularMatrixError as error:
             raise _Stop(StopReason.ADAPTATION_FAILED, f"no tangent on the adapted problem at p={state.p:.10g} "
-                                                      f"({error}); return tangent_u from options.adapt")
+                                                      f"({error}); return tangent_u from the adapt hook")
         last = self.branch.points.pop()
         self.record(new_state, last.step_size, last.special)
         self.statistics["adaptations"] += 1
         self.timing["adaptation"] += time.perf_counter() - clock
+        logger.info("adapted at p=%.10g: n %d -> %d", state.p, old_n, n)
         return new_state
 
     # ------------------------------------------------------------------ run
-    def run(self, u0: np.ndarray, p0: float, direction: int) -> Branch:
+    def run(self, u0: FloatArray, p0: float, direction: int) -> Branch:
         options = self.options
         clock_total = time.perf_counter()
         try:
@@ -342,9 +369,8 @@ class _Tracer:
                             raise _Stop(reason, f"{location.test.kind.value} {location.test.name!r} reached at "
                                                 f"p={location.state.p:.10g}")
                     self.record(new, ds_used)
-                    if options.verbose:
-                        print(f"step {n_steps:5d}  p={new.p:.10g}  ds={ds_used:.3e}  "
-                              f"newton={new.newton_iterations}  |F|={new.residual_norm:.2e}")
+                    logger.debug("step %5d  p=%.10g  ds=%.3e  newton=%d  |F|=%.2e", n_steps, new.p, ds_used,
+                                 new.newton_iterations, new.residual_norm)
                     iterations = new.newton_iterations
                     state = self.maybe_adapt(new, n_steps)
                     ds = grow_step(ds_used, iterations, options)
@@ -354,15 +380,36 @@ class _Tracer:
             self.branch.stop_reason, self.branch.stop_message = stop.reason, stop.message
         total = time.perf_counter() - clock_total
         self.timing["total"] = total
-        steps = max(self.statistics["steps_accepted"], 1)
-        self.timing["per_step"] = (total - self.timing["start"]) / steps
+        steps_done = max(self.statistics["steps_accepted"], 1)
+        self.timing["per_step"] = (total - self.timing["start"]) / steps_done
         self.branch.statistics = dict(self.statistics)
         self.branch.timing = dict(self.timing)
+        logger.info("branch ended after %d points: %s (%s)", len(self.branch.points),
+                    self.branch.stop_reason.value if self.branch.stop_reason else "", self.branch.stop_message)
         return self.branch
 
 
-def continuation(problem: Problem, u0, p0: float, options: Optional[ContinuationOptions] = None,
-                 theta=None, direction: int = 1) -> Branch:
+def _checked_start(problem: Problem, u0: ArrayLike, p0: float, options: ContinuationOptions,
+                   theta: Optional[ArrayLike], direction: int) -> Tuple[FloatArray, float, FloatArray]:
+    validate_run(problem, options)
+    if direction not in (1, -1):
+        raise InvalidInputError(f"direction must be +1 or -1, got {direction!r}")
+    try:
+        p_start = float(p0)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"p0 must be a number, got {p0!r}")
+    if not np.isfinite(p_start):
+        raise InvalidInputError(f"p0 must be finite, got {p0!r}")
+    if not options.p_min <= p_start <= options.p_max:
+        raise InvalidInputError(
+            f"p0={p0!r} lies outside [p_min, p_max] = [{options.p_min!r}, {options.p_max!r}]")
+    return problem.check_u(u0), p_start, problem.check_theta(theta)
+
+
+def continuation(problem: Problem, u0: ArrayLike, p0: float, options: Optional[ContinuationOptions] = None,
+                 theta: Optional[ArrayLike] = None, direction: int = 1, *,
+                 point_callback: Optional[PointCallback] = None, adapt: Optional[AdaptHook] = None,
+                 needs_adaptation: Optional[AdaptationTest] = None) -> Branch:
     """Trace a branch of F(u, p; theta) = 0 by pseudo-arclength continuation.
 
     Parameters
@@ -377,6 +424,19 @@ def continuation(problem: Problem, u0, p0: float, options: Optional[Continuation
         Fixed parameters (default: ``problem.theta``).
     direction : {+1, -1}
         Initial sign of dp/ds (or of the projection on ``options.initial_tangent``).
+    point_callback : callable, optional
+        ``point_callback(u, p, theta) -> dict[str, float] | None``, called for every recorded
+        point; the values are stored in ``BranchPoint.callback_values``.
+    adapt : callable, optional
+        ``adapt(u, p, tangent, theta)`` with ``tangent`` of length n + 1; returns ``None`` or
+        ``(problem, u, tangent_u, theta)`` (``tangent_u`` may be ``None``).  The engine
+        re-converges at fixed p on the returned problem and continues.  Called every
+        ``options.adapt_every`` accepted steps and whenever ``needs_adaptation`` says so.
+    needs_adaptation : callable, optional
+        ``needs_adaptation(u, p, theta) -> bool``, asked after every accepted step.
+
+    Any of the callables may raise :class:`continuation.StopContinuation` to end the branch
+    (``StopReason.CALLBACK``).
 
     Returns
     -------
@@ -385,23 +445,11 @@ def continuation(problem: Problem, u0, p0: float, options: Optional[Continuation
 
     Raises
     ------
-    ValueError
-        For invalid inputs (sizes, names, options, direction).
+    InvalidInputError, InvalidOptionError
+        (both ValueErrors) for invalid inputs (sizes, names, options, hooks, direction).
     """
-    options = ContinuationOptions() if options is None else options
-    if not isinstance(options, ContinuationOptions):
-        raise ValueError(f"options must be a ContinuationOptions, got {type(options).__name__}")
-    validate_run(problem, options)
-    if direction not in (1, -1):
-        raise ValueError(f"direction must be +1 or -1, got {direction!r}")
-    try:
-        p0 = float(p0)
-    except (TypeError, ValueError):
-        raise ValueError(f"p0 must be a number, got {p0!r}")
-    if not np.isfinite(p0):
-        raise ValueError(f"p0 must be finite, got {p0!r}")
-    if not options.p_min <= p0 <= options.p_max:
-        raise ValueError(f"p0={p0!r} lies outside [p_min, p_max] = [{options.p_min!r}, {options.p_max!r}]")
-    u0 = problem.check_u(u0)
-    theta = problem.check_theta(theta)
-    return _Tracer(problem, theta, options).run(u0, p0, int(direction))
+    options = check_start(options)
+    hooks = Hooks(point_callback=point_callback, adapt=adapt, needs_adaptation=needs_adaptation)
+    hooks.check(options)
+    u_start, p_start, theta_values = _checked_start(problem, u0, p0, options, theta, direction)
+    return _Tracer(problem, theta_values, options, hooks).run(u_start, p_start, int(direction))

@@ -5,6 +5,7 @@ from typing import Optional
 
 import numpy as np
 
+from ._typing import FloatArray
 from .metric import ArclengthMetric
 from .options import ContinuationOptions
 
@@ -24,7 +25,7 @@ def grow_step(ds: float, newton_iterations: int, options: ContinuationOptions) -
     """
     # the chord corrector converges linearly: it needs about two more (cheap) iterations for the
     # same closeness of the predictor as full Newton
-    easy = options.easy_newton_iterations + (2 if options.chord else 0)
+    easy = options.easy_newton_iterations + (2 if options.newton.chord else 0)
     if newton_iterations <= easy:
         ds *= options.ds_growth
     return float(min(ds, options.ds_max))
@@ -37,8 +38,8 @@ def shrink_step(ds: float, options: ContinuationOptions) -> Optional[float]:
     return float(max(ds * options.ds_shrink, options.ds_min))
 
 
-def step_rejection(tangent_old: np.ndarray, tangent_new: np.ndarray, x_predicted: np.ndarray,
-                   x_corrected: np.ndarray, ds: float, metric: ArclengthMetric,
+def step_rejection(tangent_old: FloatArray, tangent_new: FloatArray, x_predicted: FloatArray,
+                   x_corrected: FloatArray, ds: float, metric: ArclengthMetric,
                    options: ContinuationOptions) -> Optional[str]:
     """Branch-jump guard: reason to reject a converged step, or None to accept it.
 

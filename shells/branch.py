@@ -29,7 +29,7 @@ import casadi as ca
 import numpy as np
 import xarray as xr
 
-from continuation import ContinuationOptions, Problem, SpecialKind, continuation
+from continuation import ContinuationOptions, LocateSettings, NewtonSettings, Problem, SpecialKind, continuation
 
 from .adapt import adapted_nodes
 from .interpolate import prolongate
@@ -339,22 +339,18 @@ class Trace:
 
 
 # ---------------------------------------------------------------------------- tracing
-def _options(settings: BranchSettings, controller: _MeshController, direction: int, flat: float) -> ContinuationOptions:
+def _options(settings: BranchSettings, direction: int, flat: float) -> ContinuationOptions:
     targets = tuple(v for v in settings.stretch_values if (v - 1.0) * direction > 0)
     common = dict(
         ds=settings.ds,
         ds_max=settings.ds_max,
         ds_min=1e-10,
         max_steps=settings.max_steps,
-        newton_tol=1e-9,
-        newton_step_tol=1e-9,
-        newton_max_iter=settings.newton_max_iter,
+        newton=NewtonSettings(tol=1e-9, step_tol=1e-9, max_iter=settings.newton_max_iter),
+        locate=LocateSettings(step_tol=1e-9),
         fold_monitors=("pressure", "volume_stretch"),
         p_targets=targets,
-        adapt=controller.adapt,
         adapt_every=settings.adapt_every,
-        needs_adaptation=controller.needs_adaptation,
-        point_callback=controller.point_callback,
         permc_spec="NATURAL",
     )
     if direction > 0:
@@ -424,9 +420,10 @@ def trace(
         if direction < 0 and not settings.deflate:
             continue
         controller = _MeshController(problems, settings, bar.update if bar else None)
-        options = _options(settings, controller, direction, flat)
+        options = _options(settings, direction, flat)
         branches[name] = continuation(
-            problems.problem(len(start.nodes) - 1), u0, 1.0, options, theta=problems.theta(start), direction=direction
+            problems.problem(len(start.nodes) - 1), u0, 1.0, options, theta=problems.theta(start), direction=direction,
+            point_callback=controller.point_callback, adapt=controller.adapt, needs_adaptation=controller.needs_adaptation,
         )
         _polish_special_points(branches[name], controller, settings)
     if bar:

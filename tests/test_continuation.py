@@ -11,6 +11,8 @@ from scipy.optimize import brentq
 
 from continuation import (
     ContinuationOptions,
+    InvalidOptionError,
+    NewtonSettings,
     Problem,
     StopContinuation,
     StopReason,
@@ -371,7 +373,8 @@ def test_event_with_theta_and_stop_event():
 def test_step_shrinks_and_recovers_with_tiny_newton_limit():
     n = 49
     problem = bratu_problem(n)
-    options = bratu_options(ds=0.3, ds_max=0.3, newton_max_iter=2, p_targets=[2.0], stop_at_targets=True)
+    options = bratu_options(ds=0.3, ds_max=0.3, newton=NewtonSettings(max_iter=2), p_targets=[2.0],
+                            stop_at_targets=True)
     branch = continuation(problem, np.zeros(n), 0.0, options)
     assert branch.stop_reason is StopReason.TARGET_REACHED
     assert branch.p[-1] == pytest.approx(2.0, abs=1e-13)
@@ -422,8 +425,8 @@ def _refine(n_fine):
 
 def test_adaptation_changes_the_problem_and_continues():
     n_coarse, n_fine = 31, 63
-    options = bratu_options(max_steps=40, adapt=_refine(n_fine), adapt_every=5)
-    branch = continuation(bratu_problem(n_coarse), np.zeros(n_coarse), 0.0, options)
+    options = bratu_options(max_steps=40, adapt_every=5)
+    branch = continuation(bratu_problem(n_coarse), np.zeros(n_coarse), 0.0, options, adapt=_refine(n_fine))
     sizes = branch.n_unknowns
     assert sizes[0] == n_coarse and sizes[-1] == n_fine and set(sizes) == {n_coarse, n_fine}
     assert branch.statistics["adaptations"] == 1 and len(branch.problems) == 2
@@ -441,8 +444,8 @@ def test_needs_adaptation_hook_and_callback_stop():
         calls.append(p)
         return p > 1.0
 
-    options = bratu_options(max_steps=40, adapt=_refine(41), needs_adaptation=needs)
-    branch = continuation(bratu_problem(21), np.zeros(21), 0.0, options)
+    branch = continuation(bratu_problem(21), np.zeros(21), 0.0, bratu_options(max_steps=40), adapt=_refine(41),
+                          needs_adaptation=needs)
     assert branch.statistics["adaptations"] == 1 and branch.n_unknowns[-1] == 41
     assert len(calls) == 40
 
@@ -451,7 +454,7 @@ def test_needs_adaptation_hook_and_callback_stop():
             raise StopContinuation("enough")
         return {"energy": float(np.sum(u ** 2)), "p_twice": 2 * p}
 
-    branch = continuation(bratu_problem(21), np.zeros(21), 0.0, bratu_options(point_callback=callback))
+    branch = continuation(bratu_problem(21), np.zeros(21), 0.0, bratu_options(), point_callback=callback)
     assert branch.stop_reason is StopReason.CALLBACK and branch.stop_message == "enough"
     values = branch.callback_values
     assert np.allclose(values["p_twice"][:-1], 2 * branch.p[:-1]) and np.isnan(values["p_twice"][-1])
@@ -461,8 +464,8 @@ def test_needs_adaptation_hook_and_callback_stop():
 def test_to_dataset():
     n = 21
     branch = continuation(bratu_problem(n), np.zeros(n), 0.0,
-                          bratu_options(max_steps=30, p_targets=[1.0], fold_monitors=["u_mid"],
-                                        point_callback=lambda u, p, th: {"error": 1e-3 * p}))
+                          bratu_options(max_steps=30, p_targets=[1.0], fold_monitors=["u_mid"]),
+                          point_callback=lambda u, p, th: {"error": 1e-3 * p})
     ds = branch.to_dataset()
     assert ds.sizes["point"] == len(branch)
     for name in ("p", "u_mid", "u_max_py", "det_sign_jacobian", "det_sign_augmented", "det_sign_fold_u_mid",
@@ -502,8 +505,13 @@ def test_natural_continuation_matches_pseudo_arclength():
     (dict(max_steps=-1), "max_steps"),
     (dict(max_steps=2.5), "max_steps"),
     (dict(p_min=2.0, p_max=1.0), "p_min"),
-    (dict(newton_tol=0.0), "newton_tol"),
-    (dict(newton_max_iter=0), "newton_max_iter"),
+    (dict(newton={"tol": 0.0}), r"newton\.tol"),
+    (dict(newton={"max_iter": 0}), r"newton\.max_iter"),
+    (dict(locate={"step_tol": -1.0}), r"locate\.step_tol"),
+    (dict(newton={"chord": "yes"}), r"newton\.chord"),
+    (dict(newton={"iterations": 3}), "newton"),
+    (dict(newton=1e-9), "newton"),
+    (dict(start_max_iter=0), "start_max_iter"),
     (dict(max_angle=270.0), "max_angle"),
     (dict(max_step_ratio=-1.0), "max_step_ratio"),
     (dict(u_weights=[1.0, -1.0]), "u_weights"),
@@ -511,13 +519,11 @@ def test_natural_continuation_matches_pseudo_arclength():
     (dict(initial_tangent=[0.0, 0.0]), "initial_tangent"),
     (dict(p_targets=[1.0, np.nan]), "p_targets"),
     (dict(monitor_targets={"m": [np.inf]}), "monitor_targets"),
-    (dict(adapt_every=3), "adapt"),
-    (dict(point_callback=3), "point_callback"),
     (dict(permc_spec="AMD"), "permc_spec"),
     (dict(detect_folds="yes"), "detect_folds"),
 ])
 def test_bad_options_raise_value_error_naming_the_option(options, name):
-    with pytest.raises(ValueError, match=rf"ContinuationOptions\.{name}\b"):
+    with pytest.raises(InvalidOptionError, match=rf"ContinuationOptions\.{name}\b"):
         ContinuationOptions(**options)
 
 

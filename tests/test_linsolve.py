@@ -15,8 +15,7 @@ import scipy.sparse.linalg as sparse_linalg
 
 import shells
 import shells.linsolve as linsolve
-from continuation import ContinuationOptions, Problem, continuation
-from continuation.linalg import SingularMatrixError
+from continuation import ContinuationOptions, LocateSettings, NewtonSettings, Problem, SingularMatrixError, continuation
 from shells.branch import DroploonProblems
 from shells.linsolve import CondensedFactorization, CondensedSolver, SuperLUFactorization, condensed_solver
 from shells.solve import Discretised
@@ -137,7 +136,8 @@ def _pressure_fold(intervals: int = 12):
     problems = DroploonProblems(scene, base, 1e-6)
     start = Discretised(scene, base)
     options = ContinuationOptions(ds=0.05, ds_max=0.1, p_max=2.5, fold_monitors=("pressure",),
-                                  permc_spec="NATURAL", newton_tol=1e-10, newton_step_tol=1e-10)
+                                  permc_spec="NATURAL", newton=NewtonSettings(step_tol=1e-10),
+                                  locate=LocateSettings(step_tol=1e-10))
     branch = continuation(problems.problem(intervals), start.guess(1.0), 1.0, options, theta=problems.theta(start))
     fold, = [s for s in branch.special_points if s.kind == "fold" and s.name == "pressure"]
     pressure = fold.monitors["pressure"]
@@ -269,7 +269,8 @@ def test_engine_uses_the_solver_and_finds_the_same_fold():
                      events=problem.events, name="custom", linear_solver=NoTransposed(problem.linear_solver))
     start = Discretised(scene, base)
     options = ContinuationOptions(ds=0.05, ds_max=0.1, p_max=2.5, fold_monitors=("pressure",),
-                                  permc_spec="NATURAL", newton_tol=1e-10, newton_step_tol=1e-10)
+                                  permc_spec="NATURAL", newton=NewtonSettings(step_tol=1e-10),
+                                  locate=LocateSettings(step_tol=1e-10))
     for other in (plain, custom):
         result = continuation(other, start.guess(1.0), 1.0, options, theta=problems.theta(start))
         other_fold, = [s for s in result.special_points if s.kind == "fold" and s.name == "pressure"]
