@@ -9,23 +9,24 @@ that always carries a :class:`StopReason`.
 
 Public contract
 ---------------
-Everything in ``__all__`` is the public API (what ``shells`` and users may rely on).
+Everything in ``__all__`` is the public API (what ``shells`` and users may rely on);
+anything else, including the submodules' other names, may change without notice.
 
 Running
-    :func:`continuation`, :func:`natural_continuation`; hooks are keyword arguments
-    (``point_callback``, ``adapt``, ``needs_adaptation``, types :data:`PointCallback`,
-    :data:`AdaptHook`, :data:`AdaptationTest`) and may raise :class:`StopContinuation`.
+    :func:`continuation`, :func:`steps` (the same run as an iterator of points, a
+    :class:`ContinuationRun`), :func:`natural_continuation`, :func:`natural_steps`;
+    hooks are keyword arguments (``point_callback``, ``adapt``, ``needs_adaptation``, types
+    :data:`PointCallback`, :data:`AdaptHook`, :data:`AdaptationTest`) and may raise
+    :class:`StopContinuation`.
 Problem and options
     :class:`Problem`, :class:`ContinuationOptions` (numbers and flags only, frozen and
     validated) with nested Newton settings: ``options.newton`` (:class:`NewtonSettings`, the
     corrector) and ``options.locate`` (:class:`LocateSettings`, the location of special
     points).
-
 Results
     :class:`Branch`, :class:`BranchPoint` (``point.special`` is a :class:`SpecialLabel`
     or None; ``point.label`` its display string), :class:`SpecialPoint`,
     :class:`SpecialKind`, :class:`StopReason`.
-
 Linear algebra for structured solvers
     the factorisation protocol (:class:`LinearSolver` factories returning a
     :class:`Factorization`, optionally a :class:`TransposableFactorization`), the SuperLU
@@ -54,8 +55,9 @@ stepcontrol  step growth/shrink and branch-jump guard
 constraints  scalar constraints closing {F = 0, g = 0}
 fold         minimally augmented fold test functions
 events       test functions, detection, location
-palc         the main loop, :func:`continuation`
-natural      :func:`natural_continuation`
+run          BranchRecorder, ContinuationRun (the stepping iterator)
+palc         the main loop, :func:`steps`, :func:`continuation`
+natural      :func:`natural_steps`, :func:`natural_continuation`
 results      Branch, BranchPoint, SpecialPoint, SpecialLabel, SpecialKind, StopReason
 """
 from .errors import DroploonError, InvalidInputError, InvalidOptionError, SingularMatrixError
@@ -71,9 +73,9 @@ from .linalg import (
     superlu_factorize,
     superlu_solve,
 )
-from .natural import natural_continuation
+from .natural import natural_continuation, natural_steps
 from .options import ContinuationOptions, LocateSettings, NewtonSettings
-from .palc import continuation
+from .palc import continuation, steps
 from .problem import Problem
 from .results import (
     Branch,
@@ -84,25 +86,32 @@ from .results import (
     StopContinuation,
     StopReason,
 )
+from .run import ContinuationRun
 from .sparse_ad import sparse_jacobian
 
 __all__ = [
+    # running
+    "continuation",
+    "steps",
+    "natural_continuation",
+    "natural_steps",
+    "ContinuationRun",
+    "StopContinuation",
+    "PointCallback",
+    "AdaptHook",
+    "AdaptationTest",
+    # problem and options
     "Problem",
     "ContinuationOptions",
     "NewtonSettings",
     "LocateSettings",
-    "continuation",
-    "natural_continuation",
-    "PointCallback",
-    "AdaptHook",
-    "AdaptationTest",
+    # results
     "Branch",
     "BranchPoint",
     "SpecialPoint",
     "SpecialLabel",
     "SpecialKind",
     "StopReason",
-    "StopContinuation",
     # linear algebra for structured solvers
     "Factorization",
     "TransposableFactorization",

@@ -5,6 +5,8 @@ One step: tangent predictor -> bordered Newton corrector -> tangent at the new p
 determinant sign) -> branch-jump guard -> event detection and location -> record ->
 optional adaptation -> step-size update.
 
+:func:`steps` returns the stepping iterator (:class:`continuation.ContinuationRun`) over the
+points of a run; :func:`continuation` iterates it to the end and returns the branch.
 Progress is logged to the ``continuation.palc`` logger (DEBUG: every step and retry;
 INFO: special points, adaptations and the end of the branch).
 """
@@ -12,7 +14,7 @@ from __future__ import annotations
 
 import logging
 import time
-from typing import Dict, List, Optional, Set, Tuple
+from typing import Dict, Generator, List, Optional, Set, Tuple
 
 import numpy as np
 
@@ -27,16 +29,13 @@ from .options import ContinuationOptions
 from .predictor import compute_tangent, tangent_predictor
 from .problem import Problem
 from .results import Branch, BranchPoint, SpecialKind, SpecialLabel, SpecialPoint, StopContinuation, StopReason
+from .run import BranchRecorder, ContinuationRun
 from .state import PointState
 from .stepcontrol import grow_step, shrink_step, step_rejection
 
-__all__ = ["continuation", "validate_run", "check_start"]
+__all__ = ["continuation", "steps", "validate_run", "check_start"]
 
 logger = logging.getLogger(__name__)
-
-_STATISTICS = ("steps_accepted", "retries", "rejected_newton", "rejected_singular", "rejected_angle",
-               "rejected_distance", "newton_iterations", "special_points", "location_failures",
-               "adaptations")
 
 
 class _Stop(Exception):
@@ -83,8 +82,9 @@ class _Tracer:
     def __init__(self, problem: Problem, theta: FloatArray, options: ContinuationOptions, hooks: Hooks):
         self.options = options
         self.hooks = hooks
-        self.branch = Branch()
-        self.statistics: Dict[str, int] = {key: 0 for key in _STATISTICS}
+        self.recorder = BranchRecorder(options, hooks, problem, theta)
+        self.branch = self.recorder.branch
+        self.statistics = self.recorder.statistics
         self.timing: Dict[str, float] = {"start": 0.0, "steps": 0.0, "location": 0.0, "adaptation": 0.0}
         self.targets_reached: Set[str] = set()
         self.problem = problem
@@ -92,7 +92,6 @@ class _Tracer:
         self.metric = ArclengthMetric(problem.n, options.u_weights, options.p_weight)
         self.tests: List[TestFunction] = []
         self.target_names: Set[str] = set()
-        self.problem_index = 0
         self._set_problem(problem, theta)
 
     # ------------------------------------------------------------------ problem
@@ -102,11 +101,7 @@ class _Tracer:
         self.metric = ArclengthMetric(problem.n, self.options.u_weights, self.options.p_weight)
         self.tests = build_test_functions(problem, self.options)
         self.target_names = {t.label for t in self.tests if t.kind is SpecialKind.TARGET}
-        known = [i for i, other in enumerate(self.branch.problems) if other is problem]
-        if not known:
-            self.branch.problems.append(problem)
-            known = [len(self.branch.problems) - 1]
-        self.problem_index = known[0]
+        self.recorder.set_problem(problem, theta)
 
     # ------------------------------------------------------------------ states
     def make_state(self, result: NewtonResult, border_row: FloatArray, orientation: int = 1) -> PointState:
@@ -149,24 +144,7 @@ class _Tracer:
     # ------------------------------------------------------------------ recording
     def record(self, state: PointState, step_size: float, special: Optional[SpecialLabel] = None) -> int:
         """Append a point to the branch; returns its index."""
-        problem, theta = self.problem, self.theta
-        monitors = problem.monitor_values(state.u, state.p, theta, state.scalar_values)
-        det_sign_monitors = {
-            key: state.det_sign_extended(state.scalar_gradients[problem.scalar_index("monitor", key)])
-            for key in self.options.fold_monitors}
-        point = BranchPoint(
-            u=state.u, p=float(state.p), tangent=state.tangent, monitors=monitors,
-            det_sign_jacobian=state.det_sign_jacobian, det_sign_augmented=int(state.det_sign_augmented),
-            det_sign_monitors=det_sign_monitors, newton_iterations=int(state.newton_iterations),
-            step_size=float(step_size), residual_norm=float(state.residual_norm), special=special,
-            problem_index=self.problem_index, theta=theta.copy())
-        self.branch.points.append(point)
-        callback = self.hooks.point_callback
-        if callback is not None:
-            values = callback(state.u, state.p, theta)  # may raise StopContinuation
-            if values is not None:
-                point.callback_values = {str(k): float(v) for k, v in dict(values).items()}
-        return len(self.branch.points) - 1
+        return self.recorder.record(state, step_size, special)
 
     def record_special(self, location: Location) -> Optional[StopReason]:
         """Insert a located special point; returns a stop reason if it ends the branch."""
@@ -333,59 +311,83 @@ class _Tracer:
         return new_state
 
     # ------------------------------------------------------------------ run
-    def run(self, u0: FloatArray, p0: float, direction: int) -> Branch:
+    def iterate(self, u0: FloatArray, p0: float, direction: int) -> Generator[BranchPoint, None, None]:
+        """The run, yielding every point of the branch once it is final."""
         options = self.options
+        points = self.branch.points
+        yielded = 0
         clock_total = time.perf_counter()
         try:
             try:
-                state = self.start(u0, p0, direction)
-                self.record(state, 0.0)
-                self.timing["start"] = time.perf_counter() - clock_total
-                ds = options.ds
-                n_steps = 0
-                while True:
-                    if n_steps >= options.max_steps:
-                        raise _Stop(StopReason.MAX_STEPS, f"max_steps={options.max_steps} accepted steps done")
-                    clock = time.perf_counter()
-                    new, ds_used = self.step(state, ds)
-                    n_steps += 1
-                    self.statistics["steps_accepted"] = n_steps
-                    self.timing["steps"] += time.perf_counter() - clock
-                    clock = time.perf_counter()
-                    locations = self.special_points(state, new, ds_used)
-                    self.timing["location"] += time.perf_counter() - clock
-                    failed = [loc for loc in locations if not loc.located]
-                    if failed and ds_used * options.ds_shrink >= options.ds_min:
-                        # a special point inside the step could not be located: the step may
-                        # have crossed a singular point or jumped; retry with a shorter step
-                        self.statistics["rejected_location"] = self.statistics.get("rejected_location", 0) + 1
-                        self.statistics["retries"] += 1
-                        n_steps -= 1
-                        ds = ds_used * options.ds_shrink
-                        continue
-                    for location in locations:
-                        reason = self.record_special(location)
-                        if reason is not None:
-                            raise _Stop(reason, f"{location.test.kind.value} {location.test.name!r} reached at "
-                                                f"p={location.state.p:.10g}")
-                    self.record(new, ds_used)
-                    logger.debug("step %5d  p=%.10g  ds=%.3e  newton=%d  |F|=%.2e", n_steps, new.p, ds_used,
-                                 new.newton_iterations, new.residual_norm)
-                    iterations = new.newton_iterations
-                    state = self.maybe_adapt(new, n_steps)
-                    ds = grow_step(ds_used, iterations, options)
-            except StopContinuation as stop:
-                raise _Stop(StopReason.CALLBACK, str(stop) or "stopped by a user callback")
-        except _Stop as stop:
-            self.branch.stop_reason, self.branch.stop_message = stop.reason, stop.message
+                try:
+                    state = self.start(u0, p0, direction)
+                    self.record(state, 0.0)
+                    self.timing["start"] = time.perf_counter() - clock_total
+                    while yielded < len(points):
+                        yielded += 1
+                        yield points[yielded - 1]
+                    ds = options.ds
+                    n_steps = 0
+                    while True:
+                        if n_steps >= options.max_steps:
+                            raise _Stop(StopReason.MAX_STEPS, f"max_steps={options.max_steps} accepted steps done")
+                        clock = time.perf_counter()
+                        new, ds_used = self.step(state, ds)
+                        n_steps += 1
+                        self.statistics["steps_accepted"] = n_steps
+                        self.timing["steps"] += time.perf_counter() - clock
+                        clock = time.perf_counter()
+                        locations = self.special_points(state, new, ds_used)
+                        self.timing["location"] += time.perf_counter() - clock
+                        failed = [loc for loc in locations if not loc.located]
+                        if failed and ds_used * options.ds_shrink >= options.ds_min:
+                            # a special point inside the step could not be located: the step may
+                            # have crossed a singular point or jumped; retry with a shorter step
+                            self.statistics["rejected_location"] = self.statistics.get("rejected_location", 0) + 1
+                            self.statistics["retries"] += 1
+                            n_steps -= 1
+                            ds = ds_used * options.ds_shrink
+                            continue
+                        for location in locations:
+                            reason = self.record_special(location)
+                            if reason is not None:
+                                raise _Stop(reason, f"{location.test.kind.value} {location.test.name!r} reached at "
+                                                    f"p={location.state.p:.10g}")
+                        self.record(new, ds_used)
+                        logger.debug("step %5d  p=%.10g  ds=%.3e  newton=%d  |F|=%.2e", n_steps, new.p, ds_used,
+                                     new.newton_iterations, new.residual_norm)
+                        iterations = new.newton_iterations
+                        state = self.maybe_adapt(new, n_steps)
+                        while yielded < len(points):
+                            yielded += 1
+                            yield points[yielded - 1]
+                        ds = grow_step(ds_used, iterations, options)
+                except StopContinuation as stop:
+                    raise _Stop(StopReason.CALLBACK, str(stop) or "stopped by a user callback")
+            except _Stop as stop:
+                self._finish(stop.reason, stop.message, clock_total)
+        except GeneratorExit:  # the caller closed the run: the branch ends at the last point it received
+            del points[yielded:]
+            self.branch.special_points = [sp for sp in self.branch.special_points if sp.index < yielded]
+            self._finish(StopReason.CALLBACK, f"run closed by the caller after {len(points)} points", clock_total)
+            raise
+        while yielded < len(points):
+            yielded += 1
+            yield points[yielded - 1]
+
+    def _finish(self, reason: StopReason, message: str, clock_total: float) -> None:
+        self.recorder.end(reason, message)
         total = time.perf_counter() - clock_total
         self.timing["total"] = total
         steps_done = max(self.statistics["steps_accepted"], 1)
         self.timing["per_step"] = (total - self.timing["start"]) / steps_done
-        self.branch.statistics = dict(self.statistics)
         self.branch.timing = dict(self.timing)
-        logger.info("branch ended after %d points: %s (%s)", len(self.branch.points),
-                    self.branch.stop_reason.value if self.branch.stop_reason else "", self.branch.stop_message)
+        logger.info("branch ended after %d points: %s (%s)", len(self.branch.points), reason.value, message)
+
+    def run(self, u0: FloatArray, p0: float, direction: int) -> Branch:
+        """The whole run (what :func:`continuation` returns)."""
+        for _ in self.iterate(u0, p0, direction):
+            pass
         return self.branch
 
 
@@ -404,6 +406,37 @@ def _checked_start(problem: Problem, u0: ArrayLike, p0: float, options: Continua
         raise InvalidInputError(
             f"p0={p0!r} lies outside [p_min, p_max] = [{options.p_min!r}, {options.p_max!r}]")
     return problem.check_u(u0), p_start, problem.check_theta(theta)
+
+
+def steps(problem: Problem, u0: ArrayLike, p0: float, options: Optional[ContinuationOptions] = None,
+          theta: Optional[ArrayLike] = None, direction: int = 1, *,
+          point_callback: Optional[PointCallback] = None, adapt: Optional[AdaptHook] = None,
+          needs_adaptation: Optional[AdaptationTest] = None) -> ContinuationRun:
+    """Pseudo-arclength continuation as an iterator over the points of the branch.
+
+    Same arguments and the same points as :func:`continuation`, which iterates this to the
+    end.  The inputs are validated here (before the first point); the run itself starts
+    with the first ``next()``.
+
+    Returns
+    -------
+    ContinuationRun
+        Yields every :class:`BranchPoint` of the branch in order, once it is final (special
+        points before the regular point of their step; after an adaptation, the adapted
+        point).  ``run.branch`` is the branch being built; its ``stop_reason`` is set when
+        the iteration ends (or ``StopReason.CALLBACK`` when the run is closed early).
+
+    Raises
+    ------
+    InvalidInputError, InvalidOptionError
+        (ValueErrors) for invalid inputs, as :func:`continuation`.
+    """
+    options = check_start(options)
+    hooks = Hooks(point_callback=point_callback, adapt=adapt, needs_adaptation=needs_adaptation)
+    hooks.check(options)
+    u_start, p_start, theta_values = _checked_start(problem, u0, p0, options, theta, direction)
+    tracer = _Tracer(problem, theta_values, options, hooks)
+    return ContinuationRun(tracer.iterate(u_start, p_start, int(direction)), tracer.branch)
 
 
 def continuation(problem: Problem, u0: ArrayLike, p0: float, options: Optional[ContinuationOptions] = None,
@@ -448,8 +481,5 @@ def continuation(problem: Problem, u0: ArrayLike, p0: float, options: Optional[C
     InvalidInputError, InvalidOptionError
         (both ValueErrors) for invalid inputs (sizes, names, options, hooks, direction).
     """
-    options = check_start(options)
-    hooks = Hooks(point_callback=point_callback, adapt=adapt, needs_adaptation=needs_adaptation)
-    hooks.check(options)
-    u_start, p_start, theta_values = _checked_start(problem, u0, p0, options, theta, direction)
-    return _Tracer(problem, theta_values, options, hooks).run(u_start, p_start, int(direction))
+    return steps(problem, u0, p0, options, theta, direction, point_callback=point_callback, adapt=adapt,
+                 needs_adaptation=needs_adaptation).run()
