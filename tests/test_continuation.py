@@ -567,3 +567,247 @@ def test_invalid_inputs_raise_value_error():
         continuation(with_theta, np.zeros(2), 0.0, theta=[1.0])
     with pytest.raises(ValueError, match="casadi.Function"):
         Problem(lambda u, p: u)
+
+
+# ---------------------------------------------------------------------------- the public contract
+def test_public_api_is_importable_and_errors_share_one_base():
+    import continuation as engine
+    import continuation.linalg as linalg
+
+    for name in engine.__all__:
+        assert getattr(engine, name) is not None, name
+    assert linalg.SingularMatrixError is engine.SingularMatrixError  # the old import path still works
+    assert issubclass(engine.SingularMatrixError, (engine.DroploonError, RuntimeError))
+    for error in (engine.InvalidOptionError, engine.InvalidInputError):
+        assert issubclass(error, engine.DroploonError) and issubclass(error, ValueError)
+    with pytest.raises(engine.DroploonError):
+        engine.superlu_factorize(sparse.csc_matrix(np.zeros((2, 2))))
+    with pytest.raises(engine.InvalidInputError, match="u0 must have n=9"):
+        continuation(bratu_problem(9), np.zeros(8), 0.0)
+
+
+def test_special_points_are_typed_on_bratu():
+    from continuation import SpecialKind, SpecialLabel
+
+    n = 49
+    problem = bratu_problem(n, with_event=True)
+    options = bratu_options(max_steps=80, p_targets=[1.0], monitor_targets={"u_mid": [2.0]})
+    branch = continuation(problem, np.zeros(n), 0.0, options)
+    (fold,) = branch.folds
+    label = fold.special
+    assert isinstance(label, SpecialLabel) and label.kind is SpecialKind.FOLD and label.name == "p"
+    assert label.value is None and label.located and label.label == "fold:p" and str(label) == "fold:p"
+    assert label.p == fold.p and 0.0 < label.arclength <= 0.3 and label.residual_norm < 1e-10
+    point = branch.points[fold.index]
+    assert point.special is label and point.label == "fold:p"
+    assert point.is_special(SpecialKind.FOLD, "p") and point.is_special("fold") and not point.is_special(SpecialKind.EVENT)
+    targets = branch.special_points_of_kind(SpecialKind.TARGET, "p")
+    assert [t.value for t in targets] == [1.0, 1.0] and {t.label for t in targets} == {"target:p=1"}
+    (monitor_target,) = branch.special_points_of_kind(SpecialKind.TARGET, "u_mid", 2.0)
+    assert monitor_target.special.label == "target:u_mid=2" and monitor_target.value == 2.0
+    (event,) = branch.special_points_of_kind(SpecialKind.EVENT)
+    assert event.name == "u_mid_half" and event.value is None and event.label == "event:u_mid_half"
+    regular = [pt for pt in branch.points if pt.special is None]
+    assert regular and all(pt.label == "" and not pt.is_special() for pt in regular)
+    assert len(regular) + len(branch.special_points) == len(branch)
+    assert branch.labels == [pt.label for pt in branch.points]
+    with pytest.raises(Exception):  # frozen
+        label.name = "q"  # type: ignore[misc]
+    summary = fold.summary()
+    assert summary["kind"] == "fold" and summary["label"] == "fold:p" and json.dumps(summary)
+
+
+@pytest.mark.parametrize("direction", [1, -1])
+def test_special_points_are_typed_on_the_circle(direction):
+    from continuation import SpecialKind
+
+    problem = scalar_problem(lambda x, p: x ** 2 + p ** 2 - 1)
+    options = ContinuationOptions(ds=0.1, ds_max=0.1, max_steps=70, p_max=0.95 if direction > 0 else 2.0)
+    branch = continuation(problem, [1.02], 0.0, options, direction=direction)
+    kinds = [(sp.kind, sp.name) for sp in branch.special_points]
+    if direction > 0:  # p_max = 0.95 before the fold at p = 1
+        assert kinds == [(SpecialKind.BOUND, "p_max")] and branch.special_points[0].value == 0.95
+        assert branch.points[-1].label == "bound:p_max" and branch.stop_reason is StopReason.PARAMETER_BOUND
+    else:
+        assert kinds[:2] == [(SpecialKind.FOLD, "p"), (SpecialKind.FOLD, "p")]
+        assert [round(sp.p, 12) for sp in branch.folds[:2]] == [-1.0, 1.0]
+        assert all(sp.special.kind == "fold" for sp in branch.folds)  # a str enum
+
+
+def _same_points(a, b):
+    assert len(a) == len(b)
+    for x, y in zip(a, b):
+        assert x.label == y.label and x.special == y.special
+        assert x.p == y.p and np.array_equal(x.u, y.u) and np.array_equal(x.tangent, y.tangent)
+        assert x.monitors == y.monitors and x.callback_values == y.callback_values
+        assert x.step_size == y.step_size and x.problem_index == y.problem_index
+
+
+def test_steps_yields_the_points_of_continuation():
+    from continuation import ContinuationRun, steps
+
+    n_coarse, n_fine = 31, 63
+    options = bratu_options(max_steps=40, adapt_every=5, p_targets=[2.0], monitor_targets={"u_mid": [1.5]})
+    hooks = dict(adapt=_refine(n_fine), point_callback=lambda u, p, th: {"p2": 2 * p})
+    branch = continuation(bratu_problem(n_coarse), np.zeros(n_coarse), 0.0, options, **hooks)
+    run = steps(bratu_problem(n_coarse), np.zeros(n_coarse), 0.0, options, **hooks)
+    assert isinstance(run, ContinuationRun) and not run.finished and len(run.branch) == 0  # lazy
+    points = []
+    for point in run:
+        assert run.branch.points[len(points)] is point  # every yielded point is final, in order
+        points.append(point)
+    assert run.finished and run.branch.stop_reason is branch.stop_reason is StopReason.MAX_STEPS
+    assert points == run.branch.points
+    assert run.branch.statistics == branch.statistics and branch.statistics["adaptations"] == 1
+    _same_points(points, branch.points)
+    assert [sp.label for sp in run.branch.special_points] == [sp.label for sp in branch.special_points]
+    assert {"fold:p", "target:p=2", "target:u_mid=1.5"} <= set(branch.labels)
+
+
+def test_steps_can_stop_early_and_runs_to_the_stop_point():
+    from continuation import SpecialKind, steps
+
+    n = 21
+    received = []
+    with steps(bratu_problem(n), np.zeros(n), 0.0, bratu_options()) as run:
+        for point in run:
+            received.append(point)
+            if point.is_special(SpecialKind.FOLD):
+                break
+    assert run.branch.stop_reason is StopReason.CALLBACK and "closed by the caller" in run.branch.stop_message
+    assert run.branch.points == received and received[-1].is_special(SpecialKind.FOLD)
+    assert [sp.index for sp in run.branch.special_points] == [len(received) - 1] and run.branch.timing["total"] > 0
+    assert list(run) == []  # a closed run yields nothing more
+    unstarted = steps(bratu_problem(n), np.zeros(n), 0.0, bratu_options())
+    unstarted.close()
+    assert unstarted.branch.stop_reason is StopReason.CALLBACK and len(unstarted.branch) == 0
+    # a stop event is the last point yielded
+    x, p = ca.SX.sym("x"), ca.SX.sym("p")
+    problem = Problem(ca.Function("F", [x, p], [x - 2 * p]), events={"half": ca.Function("h", [x, p], [x - 0.5])})
+    run = steps(problem, [0.0], 0.0, ContinuationOptions(ds=0.1, max_steps=12, stop_events={"half"}))
+    points = list(run)
+    assert points[-1].label == "event:half" and run.branch.stop_reason is StopReason.EVENT
+    assert points == run.branch.points
+
+
+def test_natural_steps_yields_the_points_of_natural_continuation():
+    from continuation import natural_steps
+
+    n = 49
+    problem = bratu_problem(n)
+    p_values = np.linspace(0.0, 3.0, 7)
+    branch = natural_continuation(problem, np.zeros(n), p_values)
+    run = natural_steps(problem, np.zeros(n), p_values)
+    assert not run.finished
+    points = list(run)
+    assert run.branch.stop_reason is StopReason.TARGET_REACHED and points == run.branch.points
+    _same_points(points, branch.points)
+
+    def stop_late(u, p, theta):
+        if p > 1.2:
+            raise StopContinuation("late")
+        return None
+
+    run = natural_steps(problem, np.zeros(n), p_values, point_callback=stop_late)
+    points = list(run)
+    assert run.branch.stop_reason is StopReason.CALLBACK and points == run.branch.points and points[-1].p > 1.2
+
+
+def test_hooks_are_arguments_not_options():
+    from continuation import InvalidOptionError
+
+    n = 21
+    problem = bratu_problem(n)
+    for name in ("point_callback", "adapt", "needs_adaptation", "verbose", "newton_tol", "chord"):
+        with pytest.raises(TypeError, match=name):
+            ContinuationOptions(**{name: None})
+    with pytest.raises(InvalidOptionError, match="point_callback must be callable"):
+        continuation(problem, np.zeros(n), 0.0, point_callback=3)
+    with pytest.raises(InvalidOptionError, match=r"adapt must be given when ContinuationOptions\.adapt_every"):
+        continuation(problem, np.zeros(n), 0.0, ContinuationOptions(adapt_every=3))
+    with pytest.raises(InvalidOptionError, match="adapt must be given"):
+        continuation(problem, np.zeros(n), 0.0, needs_adaptation=lambda u, p, th: False)
+    with pytest.raises(InvalidOptionError, match="adapt must be callable"):
+        continuation(problem, np.zeros(n), 0.0, adapt="refine")
+    calls = []
+    branch = continuation(problem, np.zeros(n), 0.0, bratu_options(max_steps=5),
+                          point_callback=lambda u, p, th: calls.append(p) or {"p": p})
+    assert calls == list(branch.p) and np.array_equal(branch.callback_values["p"], branch.p)
+
+
+def test_nested_newton_settings_validate_and_are_used():
+    from continuation import InvalidOptionError, LocateSettings
+
+    assert ContinuationOptions().newton == NewtonSettings() == NewtonSettings(1e-10, 1e-8, 10, True)
+    assert ContinuationOptions().locate == LocateSettings() == LocateSettings(1e-10, 1e-8, 25, False)
+    assert ContinuationOptions(newton={"tol": 1e-9}).newton == NewtonSettings(tol=1e-9)  # changes from the default
+    assert ContinuationOptions(locate={"step_tol": 1e-9}).locate == LocateSettings(step_tol=1e-9)
+    assert NewtonSettings().replace(max_iter=3).max_iter == 3
+    for build, message in ((lambda: NewtonSettings(tol=0.0), r"NewtonSettings\.tol must be a positive"),
+                           (lambda: NewtonSettings(max_iter=1.5), r"NewtonSettings\.max_iter must be an integer"),
+                           (lambda: LocateSettings(step_tol=np.nan), r"LocateSettings\.step_tol"),
+                           (lambda: NewtonSettings(chord=1), r"NewtonSettings\.chord must be a bool"),
+                           (lambda: NewtonSettings().replace(tol=-1.0), r"NewtonSettings\.tol")):
+        with pytest.raises(InvalidOptionError, match=message):
+            build()
+    # options.locate drives the augmented Newton: one iteration cannot locate the fold, which
+    # then falls back to bisection on the arclength
+    n = 21
+    problem = bratu_problem(n)
+    exact = continuation(problem, np.zeros(n), 0.0, bratu_options(max_steps=25)).folds[0]
+    assert "augmented Newton" in exact.message and exact.newton_iterations > 1
+    fallback = continuation(problem, np.zeros(n), 0.0, bratu_options(max_steps=25, locate={"max_iter": 1})).folds[0]
+    assert "augmented Newton failed" in fallback.message and "bisection" in fallback.message
+    assert fallback.p == pytest.approx(exact.p, abs=1e-8)
+
+
+def test_progress_is_logged_not_printed(caplog, capsys):
+    import logging
+
+    n = 21
+    with caplog.at_level(logging.DEBUG, logger="continuation"):
+        branch = continuation(bratu_problem(n), np.zeros(n), 0.0, bratu_options(max_steps=25))
+    assert capsys.readouterr().out == ""
+    records = [r for r in caplog.records if r.name == "continuation.palc"]
+    steps_logged = [r for r in records if r.levelno == logging.DEBUG and r.getMessage().startswith("step")]
+    assert len(steps_logged) == branch.statistics["steps_accepted"] == 25
+    specials = [r.getMessage() for r in records if r.levelno == logging.INFO and "special point" in r.getMessage()]
+    assert specials == [f"special point fold:p at p={branch.folds[0].p:.10g} ({branch.folds[0].message})"]
+    assert records[-1].levelno == logging.INFO and "max_steps" in records[-1].getMessage()
+    caplog.clear()
+    with caplog.at_level(logging.INFO, logger="continuation"):
+        continuation(bratu_problem(n), np.zeros(n), 0.0, bratu_options(max_steps=25))
+    assert not [r for r in caplog.records if r.levelno < logging.INFO]
+
+
+def test_factorisation_protocol_with_a_custom_linear_solver():
+    from continuation import Factorization, TransposableFactorization
+
+    class Dense:  # a Factorization without solve_transposed: the engine uses SuperLU for M^T
+        def __init__(self, matrix):
+            self.matrix = matrix
+
+        def solve(self, rhs):
+            return np.linalg.solve(self.matrix, rhs)
+
+        def determinant_sign(self):
+            return int(np.sign(np.linalg.det(self.matrix)))
+
+    n = 21
+    reference = bratu_problem(n)
+    rows, colind = reference.jacobian_pattern
+    made = []
+
+    def dense_solver(jacobian_values, border_columns, border_rows, corner):
+        J = sparse.csc_matrix((jacobian_values, rows, colind), shape=(n, n)).toarray()
+        if border_columns is None:
+            made.append(Dense(J))
+        else:
+            made.append(Dense(np.block([[J, border_columns], [border_rows, corner]])))
+        return made[-1]
+
+    custom = Problem(reference.residual_function, monitors=reference.differentiable_monitors, linear_solver=dense_solver)
+    options = bratu_options(max_steps=25)
+    fold = continuation(custom, np.zeros(n), 0.0, options).folds[0]
+    assert made and isinstance(made[0], Factorization) and not isinstance(made[0], TransposableFactorization)
+    assert fold.p == pytest.approx(continuation(reference, np.zeros(n), 0.0, options).folds[0].p, abs=1e-11)
