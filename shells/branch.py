@@ -29,7 +29,7 @@ import casadi as ca
 import numpy as np
 import xarray as xr
 
-from continuation import ContinuationOptions, Problem, continuation
+from continuation import ContinuationOptions, LocateSettings, NewtonSettings, Problem, SpecialKind, continuation
 from continuation.collocation import CondensedSolver, prolongate
 
 from .collocation import adapted_nodes, compiled_bvp
@@ -281,15 +281,15 @@ def _polish_special_points(branch, controller: _MeshController, settings: Branch
     """Bring special points whose error estimate exceeds tol within it (see _MeshController.polish)."""
     for point in branch.points:
         values = point.callback_values
-        exact_stop = point.special == "event:pressure_low"  # pin the end exactly at DeltaP_hat = pressure_stop
+        exact_stop = point.is_special(SpecialKind.EVENT, "pressure_low")  # pin the end exactly at DeltaP_hat = pressure_stop
         if not point.special or (values.get("curve_error", 0.0) <= settings.tol and not exact_stop):
             continue
         if exact_stop:
             controller.polish(point, "pressure", settings.pressure_stop, refine=False)
             continue
-        if point.special.startswith("target:pressure=") or point.special == "event:pressure_low":
+        if point.is_special(SpecialKind.TARGET, "pressure"):
             controller.polish(point, "pressure", point.monitors["pressure"])
-        elif point.special.startswith("target:p=") or point.special.startswith("bound:"):
+        elif point.is_special(SpecialKind.TARGET, "p") or point.is_special(SpecialKind.BOUND):
             controller.polish(point, "area_stretch", point.p)
 
 
@@ -351,22 +351,18 @@ class Trace:
 
 
 # ---------------------------------------------------------------------------- tracing
-def _options(settings: BranchSettings, controller: _MeshController, direction: int, flat: float) -> ContinuationOptions:
+def _options(settings: BranchSettings, direction: int, flat: float) -> ContinuationOptions:
     targets = tuple(v for v in settings.stretch_values if (v - 1.0) * direction > 0)
     common = dict(
         ds=settings.ds,
         ds_max=settings.ds_max,
         ds_min=1e-10,
         max_steps=settings.max_steps,
-        newton_tol=1e-9,
-        newton_step_tol=1e-9,
-        newton_max_iter=settings.newton_max_iter,
+        newton=NewtonSettings(tol=1e-9, step_tol=1e-9, max_iter=settings.newton_max_iter),
+        locate=LocateSettings(step_tol=1e-9),
         fold_monitors=("pressure", "volume_stretch"),
         p_targets=targets,
-        adapt=controller.adapt,
         adapt_every=settings.adapt_every,
-        needs_adaptation=controller.needs_adaptation,
-        point_callback=controller.point_callback,
         permc_spec="NATURAL",
     )
     if direction > 0:
@@ -436,9 +432,10 @@ def trace(
         if direction < 0 and not settings.deflate:
             continue
         controller = _MeshController(problems, settings, bar.update if bar else None)
-        options = _options(settings, controller, direction, flat)
+        options = _options(settings, direction, flat)
         branches[name] = continuation(
-            problems.problem(len(start.nodes) - 1), u0, 1.0, options, theta=problems.theta(start), direction=direction
+            problems.problem(len(start.nodes) - 1), u0, 1.0, options, theta=problems.theta(start), direction=direction,
+            point_callback=controller.point_callback, adapt=controller.adapt, needs_adaptation=controller.needs_adaptation,
         )
         _polish_special_points(branches[name], controller, settings)
     if bar:

@@ -8,6 +8,7 @@ import xarray as xr
 
 from analysis.critical import critical_extrapolation
 from analysis.stability import pressure_volume_slope, stability_flags
+from continuation import SpecialKind
 
 from .mesh import graded_mesh
 from .profile import PROFILE_DESCRIPTIONS, PROFILE_UNITS, profile_on_grid
@@ -18,14 +19,14 @@ PROFILE_VARIABLES = ("r", "z", "psi", "lambda_s", "lambda_phi", "sigma_s", "sigm
 #: units of the shape model's observables (lengths in R0, tensions in gamma0)
 OBSERVABLE_UNITS = {"contour_length": "R0", "apex_height": "R0", "apex_stress": "gamma0"}
 SPECIAL_NAMES = {
-    "fold:pressure": "pressure_fold",
-    "fold:volume_stretch": "volume_fold",
-    "fold:p": "area_fold",
-    "event:pressure_low": "pressure_stop",
-    "event:apex_stress_low": "apex_stress_stop",
-    "bound:p_max": "stretch_max",
-    "bound:p_min": "flat_disc_bound",
-    "branch_point:branch_point": "branch_point",
+    (SpecialKind.FOLD, "pressure"): "pressure_fold",
+    (SpecialKind.FOLD, "volume_stretch"): "volume_fold",
+    (SpecialKind.FOLD, "p"): "area_fold",
+    (SpecialKind.EVENT, "pressure_low"): "pressure_stop",
+    (SpecialKind.EVENT, "apex_stress_low"): "apex_stress_stop",
+    (SpecialKind.BOUND, "p_max"): "stretch_max",
+    (SpecialKind.BOUND, "p_min"): "flat_disc_bound",
+    (SpecialKind.BRANCH_POINT, "branch_point"): "branch_point",
 }
 
 
@@ -44,15 +45,15 @@ def _label(point, pressure_neighbours) -> str:
     special = point.special
     if not special:
         return ""
-    name = SPECIAL_NAMES.get(special)
+    name = SPECIAL_NAMES.get((special.kind, special.name))
     if name == "pressure_fold":
         lo, hi = pressure_neighbours
         return "pressure_maximum" if point.monitors["pressure"] >= max(lo, hi) else "pressure_minimum"
     if name is not None:
         return name
-    if special.startswith("target:"):
-        return special[len("target:"):].replace("p=", "area_stretch=")
-    return special
+    if special.kind is SpecialKind.TARGET:
+        return f"{'area_stretch' if special.name == 'p' else special.name}={special.value:g}"
+    return special.label
 
 
 def _derivatives(problems, point):
@@ -168,9 +169,9 @@ def _add_critical(ds, branches, derivs, ordered):
     if "deflation" not in branches:
         return
     defl = branches["deflation"]
-    reached = str(defl.stop_reason) == "event" and defl.points and defl.points[-1].special == "event:pressure_low"
+    reached = str(defl.stop_reason) == "event" and defl.points and defl.points[-1].is_special(SpecialKind.EVENT, "pressure_low")
     picks = [i for i, (name, _, pt) in enumerate(ordered)
-             if name == "deflation" and (pt.special.startswith("target:pressure") or pt.special == "event:pressure_low")]
+             if name == "deflation" and (pt.is_special(SpecialKind.TARGET, "pressure") or pt.is_special(SpecialKind.EVENT, "pressure_low"))]
     if len(picks) < 2:
         ds.attrs["critical_area_stretch"] = float("nan")
         ds.attrs["critical_area_stretch_error"] = float("nan")

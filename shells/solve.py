@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from continuation import DroploonError
 from continuation.collocation import factorize_jacobian, newton
 
 from .analytic import sector_radius
@@ -50,7 +51,7 @@ def _sensitivity(discretised, w, theta, factorization, pressure_only: bool = Fal
     return out
 
 
-class ConvergenceError(RuntimeError):
+class ConvergenceError(DroploonError, RuntimeError):
     """The nonlinear solve did not converge; the message names the problem and the settings."""
 
 

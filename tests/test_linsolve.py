@@ -15,9 +15,8 @@ import scipy.sparse.linalg as sparse_linalg
 
 import continuation.collocation.condensation as linsolve
 import shells
-from continuation import ContinuationOptions, Problem, continuation
+from continuation import ContinuationOptions, LocateSettings, NewtonSettings, Problem, SingularMatrixError, continuation
 from continuation.collocation.condensation import CondensedFactorization, CondensedSolver, SuperLUFactorization, condensed_solver
-from continuation.linalg import SingularMatrixError
 from shells.branch import DroploonProblems
 from shells.solve import Discretised
 
@@ -137,7 +136,8 @@ def _pressure_fold(intervals: int = 12):
     problems = DroploonProblems(scene, base, 1e-6)
     start = Discretised(scene, base)
     options = ContinuationOptions(ds=0.05, ds_max=0.1, p_max=2.5, fold_monitors=("pressure",),
-                                  permc_spec="NATURAL", newton_tol=1e-10, newton_step_tol=1e-10)
+                                  permc_spec="NATURAL", newton=NewtonSettings(step_tol=1e-10),
+                                  locate=LocateSettings(step_tol=1e-10))
     branch = continuation(problems.problem(intervals), start.guess(1.0), 1.0, options, theta=problems.theta(start))
     fold, = [s for s in branch.special_points if s.kind == "fold" and s.name == "pressure"]
     pressure = fold.monitors["pressure"]
@@ -269,14 +269,15 @@ def test_engine_uses_the_solver_and_finds_the_same_fold():
                      events=problem.events, name="custom", linear_solver=NoTransposed(problem.linear_solver))
     start = Discretised(scene, base)
     options = ContinuationOptions(ds=0.05, ds_max=0.1, p_max=2.5, fold_monitors=("pressure",),
-                                  permc_spec="NATURAL", newton_tol=1e-10, newton_step_tol=1e-10)
+                                  permc_spec="NATURAL", newton=NewtonSettings(step_tol=1e-10),
+                                  locate=LocateSettings(step_tol=1e-10))
     for other in (plain, custom):
         result = continuation(other, start.guess(1.0), 1.0, options, theta=problems.theta(start))
         other_fold, = [s for s in result.special_points if s.kind == "fold" and s.name == "pressure"]
         assert abs(other_fold.p - fold.p) < 1e-11
         assert abs(other_fold.monitors["pressure"] - fold.monitors["pressure"]) < 1e-11
         assert len(result.points) == len(branch.points)
-        np.testing.assert_array_equal([p.special for p in result.points], [p.special for p in branch.points])
+        np.testing.assert_array_equal([p.label for p in result.points], [p.label for p in branch.points])
     assert calls  # the custom factory was used
 
 

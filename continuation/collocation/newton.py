@@ -14,7 +14,7 @@ import numpy as np
 import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
-from ..linalg import SingularMatrixError
+from ..errors import SingularMatrixError
 
 __all__ = ["NewtonResult", "SparseEvaluator", "newton", "factorize_jacobian"]
 
