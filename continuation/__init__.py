@@ -61,7 +61,7 @@ natural      :func:`natural_steps`, :func:`natural_continuation`
 results      Branch, BranchPoint, SpecialPoint, SpecialLabel, SpecialKind, StopReason
 """
 from .errors import DroploonError, InvalidInputError, InvalidOptionError, SingularMatrixError
-from .hooks import AdaptationTest, AdaptHook, PointCallback
+from .hooks import AdaptationTest, AdaptHook, PointCallback, PolishHook
 from .linalg import (
     BorderedAssembler,
     BorderedLU,
@@ -98,6 +98,7 @@ __all__ = [
     "ContinuationRun",
     "StopContinuation",
     "PointCallback",
+    "PolishHook",
     "AdaptHook",
     "AdaptationTest",
     # problem and options

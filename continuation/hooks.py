@@ -16,12 +16,19 @@ from .errors import InvalidOptionError
 if TYPE_CHECKING:
     from .options import ContinuationOptions
     from .problem import Problem
+    from .results import BranchPoint
 
-__all__ = ["Hooks", "PointCallback", "AdaptHook", "AdaptationTest", "AdaptationResult"]
+__all__ = ["Hooks", "PointCallback", "PolishHook", "AdaptHook", "AdaptationTest", "AdaptationResult"]
 
-#: ``point_callback(u, p, theta) -> mapping str -> float, or None``: values recorded with the
-#: point (``BranchPoint.callback_values``); called for every point, special points included
-PointCallback = Callable[[FloatArray, float, FloatArray], Optional[Mapping[str, float]]]
+#: ``point_callback(u, p, theta) -> mapping str -> float or array, or None``: values recorded with
+#: the point (scalars in ``BranchPoint.callback_values``, arrays in ``BranchPoint.arrays``);
+#: called for every point, special points included
+PointCallback = Callable[[FloatArray, float, FloatArray], Optional[Mapping[str, Any]]]
+#: ``polish(point) -> None``: called for every special point once it is recorded (after the
+#: point callback); may improve the recorded point in place (u, p, theta, monitors, tangent,
+#: callback values, arrays), e.g. re-solve it on a finer discretisation.  The run continues
+#: from the engine's own state, not from the polished copy.
+PolishHook = Callable[["BranchPoint"], None]
 #: what ``adapt`` returns to replace the problem: ``(problem, u, tangent_u or None, theta)``
 AdaptationResult = Tuple["Problem", ArrayLike, Optional[ArrayLike], ArrayLike]
 #: ``adapt(u, p, tangent, theta) -> AdaptationResult or None`` (``tangent`` of length n + 1);
@@ -50,14 +57,18 @@ class Hooks:
         and whenever ``needs_adaptation`` returns True.
     needs_adaptation : AdaptationTest or None
         ``needs_adaptation(u, p, theta) -> bool``, asked after every accepted step.
+    polish : PolishHook or None
+        ``polish(point)`` for every recorded special point (see :data:`PolishHook`).
     """
 
     point_callback: Optional[PointCallback] = None
     adapt: Optional[AdaptHook] = None
     needs_adaptation: Optional[AdaptationTest] = None
+    polish: Optional[PolishHook] = None
 
     def __post_init__(self) -> None:
         _check_callable("point_callback", self.point_callback)
+        _check_callable("polish", self.polish)
         _check_callable("adapt", self.adapt)
         _check_callable("needs_adaptation", self.needs_adaptation)
 

@@ -22,7 +22,7 @@ from ._typing import ArrayLike, FloatArray
 from .constraints import ArclengthConstraint
 from .errors import InvalidInputError, InvalidOptionError, SingularMatrixError
 from .events import Location, TestFunction, build_test_functions, locate
-from .hooks import AdaptationTest, AdaptHook, Hooks, PointCallback
+from .hooks import AdaptationTest, AdaptHook, Hooks, PointCallback, PolishHook
 from .metric import ArclengthMetric
 from .newton import NewtonResult, bordered_newton, natural_newton
 from .options import ContinuationOptions
@@ -411,7 +411,7 @@ def _checked_start(problem: Problem, u0: ArrayLike, p0: float, options: Continua
 def steps(problem: Problem, u0: ArrayLike, p0: float, options: Optional[ContinuationOptions] = None,
           theta: Optional[ArrayLike] = None, direction: int = 1, *,
           point_callback: Optional[PointCallback] = None, adapt: Optional[AdaptHook] = None,
-          needs_adaptation: Optional[AdaptationTest] = None) -> ContinuationRun:
+          needs_adaptation: Optional[AdaptationTest] = None, polish: Optional[PolishHook] = None) -> ContinuationRun:
     """Pseudo-arclength continuation as an iterator over the points of the branch.
 
     Same arguments and the same points as :func:`continuation`, which iterates this to the
@@ -432,7 +432,7 @@ def steps(problem: Problem, u0: ArrayLike, p0: float, options: Optional[Continua
         (ValueErrors) for invalid inputs, as :func:`continuation`.
     """
     options = check_start(options)
-    hooks = Hooks(point_callback=point_callback, adapt=adapt, needs_adaptation=needs_adaptation)
+    hooks = Hooks(point_callback=point_callback, adapt=adapt, needs_adaptation=needs_adaptation, polish=polish)
     hooks.check(options)
     u_start, p_start, theta_values = _checked_start(problem, u0, p0, options, theta, direction)
     tracer = _Tracer(problem, theta_values, options, hooks)
@@ -442,7 +442,7 @@ def steps(problem: Problem, u0: ArrayLike, p0: float, options: Optional[Continua
 def continuation(problem: Problem, u0: ArrayLike, p0: float, options: Optional[ContinuationOptions] = None,
                  theta: Optional[ArrayLike] = None, direction: int = 1, *,
                  point_callback: Optional[PointCallback] = None, adapt: Optional[AdaptHook] = None,
-                 needs_adaptation: Optional[AdaptationTest] = None) -> Branch:
+                 needs_adaptation: Optional[AdaptationTest] = None, polish: Optional[PolishHook] = None) -> Branch:
     """Trace a branch of F(u, p; theta) = 0 by pseudo-arclength continuation.
 
     Parameters
@@ -458,8 +458,9 @@ def continuation(problem: Problem, u0: ArrayLike, p0: float, options: Optional[C
     direction : {+1, -1}
         Initial sign of dp/ds (or of the projection on ``options.initial_tangent``).
     point_callback : callable, optional
-        ``point_callback(u, p, theta) -> dict[str, float] | None``, called for every recorded
-        point; the values are stored in ``BranchPoint.callback_values``.
+        ``point_callback(u, p, theta) -> dict[str, float | array] | None``, called for every
+        recorded point; scalars are stored in ``BranchPoint.callback_values``, arrays in
+        ``BranchPoint.arrays``.
     adapt : callable, optional
         ``adapt(u, p, tangent, theta)`` with ``tangent`` of length n + 1; returns ``None`` or
         ``(problem, u, tangent_u, theta)`` (``tangent_u`` may be ``None``).  The engine
@@ -467,6 +468,9 @@ def continuation(problem: Problem, u0: ArrayLike, p0: float, options: Optional[C
         ``options.adapt_every`` accepted steps and whenever ``needs_adaptation`` says so.
     needs_adaptation : callable, optional
         ``needs_adaptation(u, p, theta) -> bool``, asked after every accepted step.
+    polish : callable, optional
+        ``polish(point)`` for every special point once recorded: may improve the recorded point
+        in place (e.g. re-solve it on a finer mesh); the run continues from its own state.
 
     Any of the callables may raise :class:`continuation.StopContinuation` to end the branch
     (``StopReason.CALLBACK``).
@@ -482,4 +486,4 @@ def continuation(problem: Problem, u0: ArrayLike, p0: float, options: Optional[C
         (both ValueErrors) for invalid inputs (sizes, names, options, hooks, direction).
     """
     return steps(problem, u0, p0, options, theta, direction, point_callback=point_callback, adapt=adapt,
-                 needs_adaptation=needs_adaptation).run()
+                 needs_adaptation=needs_adaptation, polish=polish).run()

@@ -204,7 +204,11 @@ class BranchPoint:
         from the previous regular point).
     residual_norm : float
     callback_values : dict str -> float
-        Values returned by the ``point_callback`` hook.
+        Scalar values returned by the ``point_callback`` hook.
+    arrays : dict str -> array
+        Array values returned by the ``point_callback`` hook (e.g. a profile).
+    monitor_slopes : dict str -> float
+        d(monitor)/ds along the unit tangent, for every differentiable monitor.
     special : SpecialLabel or None
         None for a regular point, else what the special point is (kind, name, value, ...).
     problem_index : int
@@ -226,6 +230,8 @@ class BranchPoint:
     special: Optional[SpecialLabel] = None
     problem_index: int = 0
     theta: Optional[FloatArray] = None
+    arrays: Dict[str, FloatArray] = field(default_factory=dict)
+    monitor_slopes: Dict[str, float] = field(default_factory=dict)
 
     @property
     def label(self) -> str:

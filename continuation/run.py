@@ -16,6 +16,8 @@ from __future__ import annotations
 from types import TracebackType
 from typing import Dict, Generator, Iterator, Optional, Type
 
+import numpy as np
+
 from ._typing import FloatArray
 from .hooks import Hooks
 from .options import ContinuationOptions
@@ -81,12 +83,22 @@ class BranchRecorder:
             det_sign_monitors=det_sign_monitors, newton_iterations=int(state.newton_iterations),
             step_size=float(step_size), residual_norm=float(state.residual_norm), special=special,
             problem_index=self.problem_index, theta=theta.copy())
+        if problem.differentiable_monitors:
+            point.monitor_slopes = {
+                key: float(state.scalar_gradients[problem.scalar_index("monitor", key)] @ state.tangent)
+                for key in problem.differentiable_monitors}
         self.branch.points.append(point)
         callback = self.hooks.point_callback
         if callback is not None:
             values = callback(state.u, state.p, theta)  # may raise StopContinuation
             if values is not None:
-                point.callback_values = {str(k): float(v) for k, v in dict(values).items()}
+                for key, value in dict(values).items():
+                    if np.ndim(value) == 0:
+                        point.callback_values[str(key)] = float(value)
+                    else:
+                        point.arrays[str(key)] = np.asarray(value)
+        if special is not None and self.hooks.polish is not None:
+            self.hooks.polish(point)  # may raise StopContinuation
         return len(self.branch.points) - 1
 
     def end(self, reason: StopReason, message: str) -> None:

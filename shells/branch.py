@@ -21,6 +21,7 @@ outside the model):
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -33,8 +34,9 @@ from continuation import ContinuationOptions, LocateSettings, NewtonSettings, Pr
 from continuation.collocation import CondensedSolver, prolongate
 
 from .collocation import adapted_nodes, compiled_bvp
-from .mesh import Discretisation
+from .mesh import Discretisation, graded_mesh
 from .model import shape_model
+from .profile import profile_on_grid
 from .scene import Scene
 from .solve import DEFAULT_DISCRETISATION, Discretised, estimate_errors_at, solve_discretised
 
@@ -179,6 +181,13 @@ class _MeshController:
         self.settings = settings
         self.last_error = 0.0
         self.progress = progress
+        ref = problems.scene.reference
+        #: normalised arclengths of the recorded profiles (graded towards the rim)
+        self.profile_grid = graded_mesh(settings.profile_points - 1, ref.rho, ref.length)
+
+    def _profile(self, disc, u) -> dict:
+        """The profile of a point on the common grid, recorded with it (``BranchPoint.arrays``)."""
+        return {f"profile_{name}": values for name, values in profile_on_grid(disc, u, self.profile_grid).items()}
 
     #: relative part of the apex-stress tolerance (the apex is reported and must keep its sign)
     apex_rtol = 1e-4
@@ -207,6 +216,7 @@ class _MeshController:
             "volume_error": errors["volume_stretch"],
             "min_tension": outputs["min_tension"],
             "intervals": float(len(disc.nodes) - 1),
+            **self._profile(disc, u),
         }
 
     #: adapt when the estimated error exceeds this fraction of tol, down to ADAPT_TARGET: the
@@ -274,23 +284,26 @@ class _MeshController:
             apex_stress_error=errors["apex_stress"], volume_error=errors["volume_stretch"], intervals=float(intervals),
         )
         point.tangent = np.append(prolongate(original, point.tangent[:-1], disc), point.tangent[-1])
+        # what depends on the solution is recorded again for the polished point
+        point.arrays.update(self._profile(disc, w))
+        slopes = dict(zip(disc.bvp.observable_names,
+                          np.asarray(disc.bvp.outputs_jacobian(w, np.append(point.theta, point.p)).full()) @ point.tangent[:-1]))
+        point.monitor_slopes = {name: float(slopes[name]) for name in point.monitor_slopes}
+        point.special = dataclasses.replace(point.special, p=float(point.p))
         return True
 
-
-def _polish_special_points(branch, controller: _MeshController, settings: BranchSettings) -> None:
-    """Bring special points whose error estimate exceeds tol within it (see _MeshController.polish)."""
-    for point in branch.points:
-        values = point.callback_values
+    def polish_special(self, point) -> None:
+        """Engine hook: bring a special point whose error estimate exceeds tol within it (see :meth:`polish`)."""
+        settings = self.settings
         exact_stop = point.is_special(SpecialKind.EVENT, "pressure_low")  # pin the end exactly at DeltaP_hat = pressure_stop
-        if not point.special or (values.get("curve_error", 0.0) <= settings.tol and not exact_stop):
-            continue
+        if point.callback_values.get("curve_error", 0.0) <= settings.tol and not exact_stop:
+            return
         if exact_stop:
-            controller.polish(point, "pressure", settings.pressure_stop, refine=False)
-            continue
-        if point.is_special(SpecialKind.TARGET, "pressure"):
-            controller.polish(point, "pressure", point.monitors["pressure"])
+            self.polish(point, "pressure", settings.pressure_stop, refine=False)
+        elif point.is_special(SpecialKind.TARGET, "pressure"):
+            self.polish(point, "pressure", point.monitors["pressure"])
         elif point.is_special(SpecialKind.TARGET, "p") or point.is_special(SpecialKind.BOUND):
-            controller.polish(point, "area_stretch", point.p)
+            self.polish(point, "area_stretch", point.p)
 
 
 # ---------------------------------------------------------------------------- result
@@ -332,11 +345,14 @@ class Trace:
 
     def summary(self) -> str:
         ds = self.dataset
-        lines = [
-            f"{self.scene.model.name} alpha={self.scene.model.alpha:g} rho={self.scene.capillary_ratio:g}: "
-            f"{ds.sizes['point']} points in {self.elapsed:.2f} s, lambda_A in [{float(ds.area_stretch.min()):.6g}, "
-            f"{float(ds.area_stretch.max()):.6g}], max error estimate {float(ds.error_estimate.max()):.1e}",
-        ]
+        head = f"{self.scene.model.name} alpha={self.scene.model.alpha:g} rho={self.scene.capillary_ratio:g}: "
+        if ds.sizes["point"] == 0:
+            lines = [head + f"no point computed in {self.elapsed:.2f} s"]
+        else:
+            lines = [
+                head + f"{ds.sizes['point']} points in {self.elapsed:.2f} s, lambda_A in [{float(ds.area_stretch.min()):.6g}, "
+                f"{float(ds.area_stretch.max()):.6g}], max error estimate {float(ds.error_estimate.max()):.1e}",
+            ]
         for label, area, pressure in self.special_points:
             lines.append(f"  {label:<28s} lambda_A = {area:.10f}  DeltaP_hat = {pressure:.10f}")
         if "critical_area_stretch" in ds.attrs:
@@ -436,8 +452,8 @@ def trace(
         branches[name] = continuation(
             problems.problem(len(start.nodes) - 1), u0, 1.0, options, theta=problems.theta(start), direction=direction,
             point_callback=controller.point_callback, adapt=controller.adapt, needs_adaptation=controller.needs_adaptation,
+            polish=controller.polish_special,
         )
-        _polish_special_points(branches[name], controller, settings)
     if bar:
         bar.close()
     from .branch_data import branch_dataset

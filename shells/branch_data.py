@@ -11,7 +11,7 @@ from analysis.stability import pressure_volume_slope, stability_flags
 from continuation import SpecialKind
 
 from .mesh import graded_mesh
-from .profile import PROFILE_DESCRIPTIONS, PROFILE_UNITS, profile_on_grid
+from .profile import PROFILE_DESCRIPTIONS, PROFILE_UNITS
 
 __all__ = ["branch_dataset", "critical_extrapolation"]
 
@@ -56,16 +56,6 @@ def _label(point, pressure_neighbours) -> str:
     return special.label
 
 
-def _derivatives(problems, point):
-    """dDeltaP/ds and dV/ds along the tangent (any common scale)."""
-    disc = problems.discretised(problems.nodes(point.theta))
-    bvp = disc.bvp
-    t_u = point.tangent[:-1]
-    full = np.concatenate([point.theta, [point.p]])
-    jac = dict(zip(bvp.observable_names, np.asarray(bvp.outputs_jacobian(point.u, full).full())))
-    return float(jac["pressure"] @ t_u), float(jac["volume_stretch"] @ t_u)
-
-
 def branch_dataset(scene, settings, problems, branches: dict) -> xr.Dataset:
     from ._version import __version__
 
@@ -83,7 +73,9 @@ def branch_dataset(scene, settings, problems, branches: dict) -> xr.Dataset:
     step = np.array([pt.step_size for _, _, pt in ordered])
     intervals = np.array([pt.callback_values.get("intervals", len(problems.nodes(pt.theta)) - 1) for _, _, pt in ordered], dtype=int)
     vol_sign = np.array([pt.det_sign_monitors.get("volume_stretch", 0) for _, _, pt in ordered])
-    derivs = np.array([_derivatives(problems, pt) for _, _, pt in ordered], dtype=float).reshape(n, 2)
+    # dDeltaP/ds and dV/ds along the tangent, recorded with every point
+    derivs = np.array([(pt.monitor_slopes["pressure"], pt.monitor_slopes["volume_stretch"]) for _, _, pt in ordered],
+                      dtype=float).reshape(n, 2)
     stiffness = pressure_volume_slope(derivs[:, 0], derivs[:, 1])  # dDeltaP_hat / d(V/V0) along the branch
     reference_index = next((i for i, (name, idx, _) in enumerate(ordered) if name == "inflation" and idx == 0), None)
     if reference_index is None:  # no point at all (the start failed): nothing is known to be stable
@@ -99,15 +91,11 @@ def branch_dataset(scene, settings, problems, branches: dict) -> xr.Dataset:
         labels[reference_index] = labels[reference_index] or "reference"
     branch_name = np.array([name for name, _, _ in ordered])
 
-    # profiles on a common s0 grid (graded towards the rim)
+    # profiles on a common s0 grid (graded towards the rim), recorded with every point
     ref = scene.reference
     t_grid = graded_mesh(settings.profile_points - 1, ref.rho, ref.length)
-    profiles = {name: np.empty((n, len(t_grid))) for name in PROFILE_VARIABLES}
-    for i, (_, _, pt) in enumerate(ordered):
-        disc = problems.discretised(problems.nodes(pt.theta))
-        values = profile_on_grid(disc, pt.u, t_grid)
-        for name in PROFILE_VARIABLES:
-            profiles[name][i] = values[name]
+    profiles = {name: np.array([pt.arrays[f"profile_{name}"] for _, _, pt in ordered]).reshape(n, len(t_grid))
+                for name in PROFILE_VARIABLES}
 
     data_vars = {
         "pressure": ("point", pressure, {"long_name": "normalised pressure DeltaP R0 / (2 gamma0)", "units": "1"}),

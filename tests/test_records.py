@@ -1,0 +1,53 @@
+"""Record, don't recompute: a branch dataset is built from what was recorded when each point was computed."""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import shells
+import shells.branch as branch_module
+from continuation.collocation import CompiledBVP
+
+
+def test_building_the_dataset_solves_and_evaluates_nothing(monkeypatch):
+    original = branch_module.branch_dataset if hasattr(branch_module, "branch_dataset") else None
+    import shells.branch_data as branch_data
+
+    build = branch_data.branch_dataset
+    calls = []
+
+    def guarded(*args, **kwargs):
+        def forbidden(*a, **k):
+            raise AssertionError("the dataset builder must not solve or evaluate the BVP")
+
+        with monkeypatch.context() as m:
+            m.setattr(branch_module, "solve_discretised", forbidden)
+            m.setattr(branch_module, "estimate_errors_at", forbidden)
+            m.setattr(branch_module, "profile_on_grid", forbidden)
+            m.setattr(CompiledBVP, "output_values", forbidden)
+            m.setattr(ca.Function, "__call__", forbidden)  # no CasADi evaluation either
+            m.setattr(ca.Function, "call", forbidden)
+            calls.append(1)
+            return build(*args, **kwargs)
+
+    monkeypatch.setattr(branch_data, "branch_dataset", guarded)
+    assert original is None or original is build
+    ds = shells.trace(shells.Scene(shells.NeoHooke(alpha=1.0), 0.5), stretch_max=2.0).dataset
+    assert calls == [1]
+    assert np.all(np.isfinite(ds.lambda_s.values)) and np.all(np.isfinite(ds.pressure_volume_slope.values))
+
+
+def test_polished_special_points_carry_their_own_records():
+    tr = shells.trace(shells.Scene(shells.NeoHooke(alpha=10.0), 0.9), stretch_max=2.0)
+    ds = tr.dataset
+    i = list(ds.special.values).index("pressure_stop")
+    # the exact end is re-solved under pressure control: its profile is the re-solved state's
+    assert abs(float(ds.pressure[i]) - 1e-6) < 1e-15
+    sol = shells.solve(shells.Scene(shells.NeoHooke(alpha=10.0), 0.9), area_stretch=float(ds.area_stretch[i]),
+                       discretisation=shells.Discretisation(int(ds.intervals[i]) * 2), raise_on_failure=False)
+    if sol.converged:
+        assert abs(float(ds.lambda_s.values[i, -1]) - float(sol.profile.lambda_s.values[-1])) < 1e-6
+    for point in tr.deflation.points:
+        if point.special is not None:
+            assert point.special.p == pytest.approx(point.p, abs=0.0)  # the label follows the polished point
