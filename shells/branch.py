@@ -216,6 +216,7 @@ class _MeshController:
             "volume_error": errors["volume_stretch"],
             "min_tension": outputs["min_tension"],
             "intervals": float(len(disc.nodes) - 1),
+            "mesh": disc.nodes.copy(),  # the mesh is data carried with the point
             **self._profile(disc, u),
         }
 
@@ -285,7 +286,7 @@ class _MeshController:
         )
         point.tangent = np.append(prolongate(original, point.tangent[:-1], disc), point.tangent[-1])
         # what depends on the solution is recorded again for the polished point
-        point.arrays.update(self._profile(disc, w))
+        point.arrays.update(self._profile(disc, w), mesh=disc.nodes.copy())
         slopes = dict(zip(disc.bvp.observable_names,
                           np.asarray(disc.bvp.outputs_jacobian(w, np.append(point.theta, point.p)).full()) @ point.tangent[:-1]))
         point.monitor_slopes = {name: float(slopes[name]) for name in point.monitor_slopes}

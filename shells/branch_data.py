@@ -71,7 +71,7 @@ def branch_dataset(scene, settings, problems, branches: dict) -> xr.Dataset:
     apex_error = np.array([pt.callback_values.get("apex_stress_error", np.nan) for _, _, pt in ordered])
     min_tension = np.array([pt.callback_values.get("min_tension", np.nan) for _, _, pt in ordered])
     step = np.array([pt.step_size for _, _, pt in ordered])
-    intervals = np.array([pt.callback_values.get("intervals", len(problems.nodes(pt.theta)) - 1) for _, _, pt in ordered], dtype=int)
+    intervals = np.array([len(pt.arrays["mesh"]) - 1 for _, _, pt in ordered], dtype=int)
     vol_sign = np.array([pt.det_sign_monitors.get("volume_stretch", 0) for _, _, pt in ordered])
     # dDeltaP/ds and dV/ds along the tangent, recorded with every point
     derivs = np.array([(pt.monitor_slopes["pressure"], pt.monitor_slopes["volume_stretch"]) for _, _, pt in ordered],

@@ -39,6 +39,13 @@ class Scene:
     def reference(self) -> ReferenceSector:
         return ReferenceSector(self.capillary_ratio)
 
+    @property
+    def shape_model(self):
+        """The declared shape model of this scene (:func:`shells.model.shape_model`): only what it needs."""
+        from .model import shape_model
+
+        return shape_model(self.model)
+
     def attrs(self) -> dict:
         """Metadata for datasets."""
         out = self.model.attrs()
