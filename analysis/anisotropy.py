@@ -7,8 +7,12 @@ imports ``shells``).
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import xarray as xr
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = [
     "mean_anisotropy",
@@ -75,6 +79,8 @@ def anisotropy_parameter(decay, lambda_s_cap, area_stretch) -> float:
 
 def anisotropy_dataset(branch: xr.Dataset) -> xr.Dataset:
     """Anisotropy measures at every point of a branch dataset (dimension ``point``)."""
+    import xarray as xr
+
     s0 = branch.s0.values
     out: dict[str, list] = {name: [] for name in ("mean_anisotropy", "std_lambda_s", "std_lambda_phi", "rim_lambda_s", "decay_length", "Q")}
     for i in range(branch.sizes["point"]):

@@ -17,10 +17,12 @@ What is computed here (the definitions used by the figures and benchmarks/paper_
 """
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
-import xarray as xr
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["SaturationPoint", "saturation_point", "power_law_fit", "saturation"]
 
@@ -74,6 +76,8 @@ def saturation(anisotropy, fraction: float = 0.95) -> xr.Dataset:
     ``capillary_ratio``).  Returns a dataset with dimensions ``alpha`` and ``capillary_ratio``
     (nan where no branch was given) and the fit along ``alpha`` (from at least two rho).
     """
+    import xarray as xr
+
     found = {}
     for an in anisotropy:
         key = (float(an.attrs["alpha"]), float(an.attrs["capillary_ratio"]))

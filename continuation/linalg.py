@@ -30,14 +30,20 @@ transposed solves.  Singular matrices raise :class:`SingularMatrixError`.
 """
 from __future__ import annotations
 
-from typing import Any, Callable, Dict, Optional, Protocol, cast, runtime_checkable
+from typing import TYPE_CHECKING, Any, Callable, Dict, Optional, Protocol, cast, runtime_checkable
 
 import numpy as np
-import scipy.sparse as sparse
-import scipy.sparse.linalg as sparse_linalg
 
+from ._lazy import lazy_module
 from ._typing import ArrayLike, FloatArray, IntArray
 from .errors import InvalidInputError, SingularMatrixError
+
+if TYPE_CHECKING:
+    import scipy.sparse as sparse
+    import scipy.sparse.linalg as sparse_linalg
+else:
+    sparse = lazy_module("scipy.sparse")
+    sparse_linalg = lazy_module("scipy.sparse.linalg")
 
 __all__ = [
     "SingularMatrixError",

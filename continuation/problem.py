@@ -15,12 +15,12 @@ Every function is evaluated through CasADi's buffer interface (no DM conversions
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable, Dict, List, Mapping, Optional, Protocol, Tuple, Union, cast
+from typing import TYPE_CHECKING, Any, Callable, Dict, List, Mapping, Optional, Protocol, Tuple, Union, cast
 
 import casadi as ca
 import numpy as np
-import scipy.sparse as sparse
 
+from ._lazy import lazy_module
 from ._typing import ArrayLike, Expression, FloatArray, IntArray
 from .errors import InvalidInputError, SingularMatrixError
 from .linalg import (
@@ -32,6 +32,11 @@ from .linalg import (
     jacobian_product,
 )
 from .sparse_ad import sparse_jacobian
+
+if TYPE_CHECKING:
+    import scipy.sparse as sparse
+else:
+    sparse = lazy_module("scipy.sparse")
 
 __all__ = ["Problem", "Linearization", "RESERVED_NAMES", "MonitorLike", "RecordedMonitor"]
 

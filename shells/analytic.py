@@ -30,7 +30,6 @@ from functools import lru_cache
 
 import casadi as ca
 import numpy as np
-from scipy.optimize import brentq
 
 from .geometry import ReferenceSector, check_capillary_ratio, sector_volume
 from .laws import Law
@@ -57,6 +56,13 @@ __all__ = [
 ]
 
 _METHODS = ("auto", "closed", "numeric")
+def brentq(*args, **kwargs):
+    """scipy.optimize.brentq, imported on first use (keeps ``import shells`` light)."""
+    from scipy.optimize import brentq as _brentq
+
+    return _brentq(*args, **kwargs)
+
+
 _RTOL = 4.0 * np.finfo(float).eps  # the smallest rtol brentq accepts
 _XTOL = 1e-300
 

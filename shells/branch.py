@@ -25,10 +25,10 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
-import xarray as xr
 
 from continuation import ContinuationOptions, LocateSettings, NewtonSettings, Problem, SpecialKind, continuation
 from continuation.collocation import CondensedSolver, prolongate
@@ -39,6 +39,9 @@ from .model import shape_model
 from .profile import profile_on_grid
 from .scene import Scene
 from .solve import DEFAULT_DISCRETISATION, Discretised, estimate_errors_at, solve_discretised
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["trace", "Trace", "BranchSettings"]
 

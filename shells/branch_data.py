@@ -2,9 +2,9 @@
 from __future__ import annotations
 
 import json
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
 from analysis.critical import critical_extrapolation
 from analysis.stability import pressure_volume_slope, stability_flags
@@ -12,6 +12,9 @@ from continuation import SpecialKind
 
 from .mesh import graded_mesh
 from .profile import PROFILE_DESCRIPTIONS, PROFILE_UNITS
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["branch_dataset", "critical_extrapolation"]
 
@@ -57,6 +60,8 @@ def _label(point, pressure_neighbours) -> str:
 
 
 def branch_dataset(scene, settings, problems, branches: dict) -> xr.Dataset:
+    import xarray as xr
+
     from ._version import __version__
 
     ordered = _points(branches)

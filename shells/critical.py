@@ -29,8 +29,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
 
 from .algebraic import invert_meridional_stretch
 from .geometry import ReferenceSector
@@ -74,6 +72,8 @@ class CriticalState:
 
 def stress_free_stretch(law: Law) -> float:
     """Radial stretch lambda_c < 1 at which the isotropic tension vanishes."""
+    from scipy.optimize import brentq
+
     if not law.local:
         raise TypeError("the Gibbs law has no local stress-free state: its sector stays spherical (exact formulas in shells.analytic)")
     f = lambda lam: float(law.sphere_tension(lam))
@@ -102,6 +102,9 @@ def critical_state(law: Law, rho: float, *, rtol: float = 1e-12, scan: int = 80)
     ValueError
         If the law has no stress-free state or no junction satisfies the rim condition.
     """
+    from scipy.integrate import solve_ivp
+    from scipy.optimize import brentq
+
     ref = ReferenceSector(rho)
     lam_c = stress_free_stretch(law)
     length = ref.length

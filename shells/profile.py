@@ -1,13 +1,17 @@
 """The profile of an equilibrium as an xarray.Dataset over the undeformed arclength s0."""
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import xarray as xr
 
 from continuation.collocation import evaluate_algebraic, evaluate_states
 
 from .algebraic import invert_meridional_stretch
 from .geometry import reference_shape
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["profile_dataset", "stage_integration_matrix", "profile_arrays"]
 
@@ -141,6 +145,8 @@ def profile_arrays(sol) -> dict:
 
 def profile_dataset(sol) -> xr.Dataset:
     """xarray.Dataset with dimension ``s0`` and the variables of :data:`PROFILE_UNITS`."""
+    import xarray as xr
+
     arrays = profile_arrays(sol)
     s0 = arrays.pop("s0")
     data_vars = {

@@ -37,13 +37,11 @@ as SuperLU does for a singular Jacobian.
 """
 from __future__ import annotations
 
-from typing import Dict, Optional
+from typing import TYPE_CHECKING, Dict, Optional
 
 import numpy as np
-import scipy.linalg.lapack as lapack
-import scipy.sparse as sparse
-import scipy.sparse.linalg as sparse_linalg
 
+from .._lazy import lazy_module
 from ..linalg import (
     BorderedAssembler,
     SingularMatrixError,
@@ -52,6 +50,15 @@ from ..linalg import (
     superlu_factorize,
     superlu_solve,
 )
+
+if TYPE_CHECKING:
+    import scipy.linalg.lapack as lapack
+    import scipy.sparse as sparse
+    import scipy.sparse.linalg as sparse_linalg
+else:
+    lapack = lazy_module("scipy.linalg.lapack")
+    sparse = lazy_module("scipy.sparse")
+    sparse_linalg = lazy_module("scipy.sparse.linalg")
 
 __all__ = ["CondensedSolver", "CondensedFactorization", "SuperLUFactorization", "condensed_solver",
            "DENSE_LIMIT", "SingularMatrixError"]

@@ -19,14 +19,19 @@ the same F and J as the expanded graph up to rounding.
 from __future__ import annotations
 
 from functools import lru_cache
-from typing import Any, Tuple
+from typing import TYPE_CHECKING, Any, Tuple
 
 import casadi as ca
 import numpy as np
-import scipy.sparse as sps
 
+from .._lazy import lazy_module
 from .model import BVPModel, EndView
 from .scheme import scheme as get_scheme
+
+if TYPE_CHECKING:
+    import scipy.sparse as sps
+else:
+    sps = lazy_module("scipy.sparse")
 
 __all__ = ["Kernel", "kernel", "BlockEvaluator"]
 

@@ -9,12 +9,19 @@ simplified Newton correction with the old factorisation must shrink), as in scip
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.sparse as sps
-import scipy.sparse.linalg as spla
 
+from .._lazy import lazy_module
 from ..errors import SingularMatrixError
+
+if TYPE_CHECKING:
+    import scipy.sparse as sps
+    import scipy.sparse.linalg as spla
+else:
+    sps = lazy_module("scipy.sparse")
+    spla = lazy_module("scipy.sparse.linalg")
 
 __all__ = ["NewtonResult", "SparseEvaluator", "newton", "factorize_jacobian"]
 
