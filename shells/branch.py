@@ -440,6 +440,18 @@ def trace(
         stretch_max=stretch_max, deflate=deflate, stretch_values=tuple(stretch_values),
         pressure_stop=pressure_stop, tol=tol, **settings,
     )
+    with _single_blas_thread():
+        return _trace(scene, settings, discretisation, progress)
+
+
+def _single_blas_thread():
+    """One BLAS thread while tracing: the factorised systems are small, threads only compete."""
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="blas")
+
+
+def _trace(scene: Scene, settings: BranchSettings, discretisation, progress) -> Trace:
     started = time.perf_counter()
     base = discretisation or DEFAULT_DISCRETISATION
     problems = DroploonProblems(scene, base, settings.pressure_stop)
