@@ -170,7 +170,7 @@ def cmd_trace(args) -> int:
     print(f"total time {time.perf_counter() - started:.2f} s")
     from shells.io import write_netcdf
 
-    write_netcdf(result.dataset, args.out)
+    write_netcdf(result, args.out)  # from the arrays: no xarray import
     print(f"branch written to {args.out}")
     if args.plot:
         from figures import plot_branch

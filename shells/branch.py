@@ -24,7 +24,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import casadi as ca
@@ -39,6 +39,7 @@ from .model import shape_model
 from .profile import profile_on_grid
 from .scene import Scene
 from .solve import DEFAULT_DISCRETISATION, Discretised, estimate_errors_at, solve_discretised
+from .table import Table
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -319,22 +320,36 @@ class Trace:
     ----------
     dataset : xarray.Dataset
         Dimension ``point`` (ordered by increasing lambda_A from the deflation end to the
-        inflation end) and ``s0`` for the profiles; see :func:`branch_dataset`.
+        inflation end) and ``s0`` for the profiles; see :func:`branch_dataset`.  Built on
+        first access from :attr:`table`.
+    table : shells.table.Table
+        The same data as NumPy arrays (what the command line writes, without xarray).
     inflation, deflation : continuation.Branch
         The two engine branches from the reference state (deflation may be None).
     """
 
     scene: Scene
     settings: BranchSettings
-    dataset: xr.Dataset
+    table: Table
     inflation: object
     deflation: object = None
     elapsed: float = 0.0
+    _dataset: object = field(default=None, repr=False)
+
+    @property
+    def dataset(self) -> "xr.Dataset":
+        if self._dataset is None:
+            self._dataset = self.table.to_xarray()
+        return self._dataset
+
+    def to_netcdf(self, path) -> None:
+        """Write the branch to a netCDF file (what ``dataset.to_netcdf`` writes; needs no xarray)."""
+        self.table.to_netcdf(path)
 
     @property
     def special_points(self) -> list:
-        labels = self.dataset["special"].values
-        return [(str(lbl), float(self.dataset.area_stretch[i]), float(self.dataset.pressure[i])) for i, lbl in enumerate(labels) if lbl]
+        t = self.table
+        return [(str(lbl), float(t["area_stretch"][i]), float(t["pressure"][i])) for i, lbl in enumerate(t["special"]) if lbl]
 
     #: stop reasons that end a branch where it was asked to end (the target, a stop event, a bound)
     COMPLETE_STOPS = ("parameter_bound", "event", "target_reached")
@@ -348,14 +363,15 @@ class Trace:
         return out
 
     def summary(self) -> str:
-        ds = self.dataset
+        ds = self.table
         head = f"{self.scene.model.name} alpha={self.scene.model.alpha:g} rho={self.scene.capillary_ratio:g}: "
-        if ds.sizes["point"] == 0:
+        area = ds["area_stretch"]
+        if area.size == 0:
             lines = [head + f"no point computed in {self.elapsed:.2f} s"]
         else:
             lines = [
-                head + f"{ds.sizes['point']} points in {self.elapsed:.2f} s, lambda_A in [{float(ds.area_stretch.min()):.6g}, "
-                f"{float(ds.area_stretch.max()):.6g}], max error estimate {float(ds.error_estimate.max()):.1e}",
+                head + f"{area.size} points in {self.elapsed:.2f} s, lambda_A in [{float(area.min()):.6g}, "
+                f"{float(area.max()):.6g}], max error estimate {float(np.nanmax(ds['error_estimate'])):.1e}",
             ]
         for label, area, pressure in self.special_points:
             lines.append(f"  {label:<28s} lambda_A = {area:.10f}  DeltaP_hat = {pressure:.10f}")
@@ -474,8 +490,8 @@ def _trace(scene: Scene, settings: BranchSettings, discretisation, progress) -> 
         bar.close()
     from .branch_data import branch_dataset
 
-    dataset = branch_dataset(scene, settings, problems, branches)
-    return Trace(scene, settings, dataset, branches["inflation"], branches.get("deflation"), time.perf_counter() - started)
+    table = branch_dataset(scene, settings, problems, branches)
+    return Trace(scene, settings, table, branches["inflation"], branches.get("deflation"), time.perf_counter() - started)
 
 
 def _progress_bar(progress, settings):

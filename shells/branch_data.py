@@ -12,9 +12,10 @@ from continuation import SpecialKind
 
 from .mesh import graded_mesh
 from .profile import PROFILE_DESCRIPTIONS, PROFILE_UNITS
+from .table import Table
 
 if TYPE_CHECKING:
-    import xarray as xr
+    pass
 
 __all__ = ["branch_dataset", "critical_extrapolation"]
 
@@ -59,8 +60,8 @@ def _label(point, pressure_neighbours) -> str:
     return special.label
 
 
-def branch_dataset(scene, settings, problems, branches: dict) -> xr.Dataset:
-    import xarray as xr
+def branch_dataset(scene, settings, problems, branches: dict) -> Table:
+    """The branch as a :class:`~shells.table.Table` (``.to_xarray()`` for the Dataset); builds from records only."""
 
     from ._version import __version__
 
@@ -131,7 +132,7 @@ def branch_dataset(scene, settings, problems, branches: dict) -> xr.Dataset:
         "area_stretch": ("point", area, {"long_name": "lambda_A = A/A0", "units": "1"}),
         "s0": ("s0", ref.length * t_grid, {"long_name": "undeformed arclength from the apex", "units": "R0"}),
     }
-    ds = xr.Dataset(data_vars, coords=coords)
+    ds = Table(data_vars, coords, {})
     ds.attrs.update(scene.attrs())
     disc_attrs = problems.base.attrs()
     ds.attrs.update({f"discretisation_{k}": v for k, v in disc_attrs.items()})
@@ -170,12 +171,12 @@ def _add_critical(ds, branches, derivs, ordered):
         ds.attrs["critical_area_stretch_error"] = float("nan")
         ds.attrs["critical_note"] = f"deflation did not approach DeltaP_hat = 0: {defl.stop_reason} ({defl.stop_message})"
         return
-    finite = [i for i in picks if np.isfinite(ds.area_stretch_error.values[i])]
+    finite = [i for i in picks if np.isfinite(ds["area_stretch_error"][i])]
     if len(finite) >= 2:
         picks = finite  # points whose error estimate failed cannot vouch for the extrapolation
-    pressures = ds.pressure.values[picks]
-    areas = ds.area_stretch.values[picks]
-    area_errors = np.nan_to_num(ds.area_stretch_error.values[picks], nan=np.inf)
+    pressures = ds["pressure"][picks]
+    areas = ds["area_stretch"][picks]
+    area_errors = np.nan_to_num(ds["area_stretch_error"][picks], nan=np.inf)
     value, error = critical_extrapolation(pressures, areas, area_errors)
     if not reached:
         # stopped before pressure_stop: the extrapolation is from farther away; its error
@@ -186,6 +187,6 @@ def _add_critical(ds, branches, derivs, ordered):
     ds.attrs["critical_note"] = (
         "lambda_A at DeltaP_hat = 0 by quadratic extrapolation in DeltaP_hat from the exact points "
         + ", ".join(f"{p:.0e}" for p in sorted(pressures, reverse=True))
-        + ("" if reached else f"; deflation stopped early at DeltaP_hat = {float(np.min(ds.pressure.values)):.2e}: "
+        + ("" if reached else f"; deflation stopped early at DeltaP_hat = {float(np.min(ds['pressure'])):.2e}: "
            f"{defl.stop_reason} ({defl.stop_message})")
     )

@@ -27,7 +27,11 @@ def check_writable(path) -> pathlib.Path:
 
 
 def write_netcdf(dataset, path) -> pathlib.Path:
-    """Write an xarray Dataset to ``path`` atomically (temporary file in the same directory, then rename)."""
+    """Write ``dataset`` to ``path`` atomically (temporary file in the same directory, then rename).
+
+    ``dataset``: anything with ``to_netcdf(path)`` (an xarray Dataset, a :class:`shells.table.Table`,
+    a :class:`shells.Trace`).
+    """
     target = check_writable(path)
     handle, temporary = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     os.close(handle)

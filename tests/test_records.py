@@ -51,3 +51,14 @@ def test_polished_special_points_carry_their_own_records():
     for point in tr.deflation.points:
         if point.special is not None:
             assert point.special.p == pytest.approx(point.p, abs=0.0)  # the label follows the polished point
+
+
+def test_the_branch_file_written_without_xarray_reads_back_as_the_dataset(tmp_path):
+    import xarray as xr
+
+    tr = shells.trace(shells.Scene(shells.CompressibleNeoHooke(alpha=2.0), 0.6), stretch_max=1.6)
+    tr.to_netcdf(tmp_path / "table.nc")  # netCDF4 only
+    tr.dataset.to_netcdf(tmp_path / "xarray.nc")
+    with xr.open_dataset(tmp_path / "table.nc") as a, xr.open_dataset(tmp_path / "xarray.nc") as b:
+        xr.testing.assert_identical(a.load(), b.load())
+        assert "area_stretch" in a.coords and a.special.dtype.kind in "OU"
