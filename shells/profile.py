@@ -51,6 +51,37 @@ def stage_integration_matrix(scheme) -> np.ndarray:
     return out
 
 
+def bracketed_root(f, lo: float, hi: float, xtol: float = 1e-15, max_iter: int = 200) -> float:
+    """The root of a continuous scalar f with f(lo) < 0 < f(hi): secant steps kept inside a shrinking bracket.
+
+    (Regula falsi with the Illinois modification, bisection when it stalls; NumPy-free and
+    scipy-free: the profile of every branch point needs one, and importing scipy.optimize
+    costs more than a whole branch.)
+    """
+    f_lo, f_hi = f(lo), f(hi)
+    side = 0
+    for _ in range(max_iter):
+        if hi - lo <= xtol * max(1.0, abs(lo)):
+            break
+        x = (lo * f_hi - hi * f_lo) / (f_hi - f_lo) if f_hi != f_lo else 0.5 * (lo + hi)
+        if not lo < x < hi:
+            x = 0.5 * (lo + hi)
+        fx = f(x)
+        if fx == 0.0:
+            return x
+        if fx < 0:
+            lo, f_lo = x, fx
+            if side == -1:
+                f_hi *= 0.5  # Illinois: the retained end is halved after two steps on one side
+            side = -1
+        else:
+            hi, f_hi = x, fx
+            if side == 1:
+                f_lo *= 0.5
+            side = 1
+    return 0.5 * (lo + hi)
+
+
 def _apex_stretch(discretised, w) -> float:
     """lambda_s = lambda_phi at the apex, where the stretch is isotropic.
 
@@ -59,8 +90,6 @@ def _apex_stretch(discretised, w) -> float:
     value carries the discretisation error) the stage polynomial of lambda_s is extrapolated
     to s0 = 0 instead.
     """
-    from scipy.optimize import brentq
-
     law = discretised.scene.model
     m = discretised.bvp.model
     extrapolated = float(evaluate_algebraic(discretised, w, np.array([0.0]))[m.algebraic_index("lambda_s"), 0])
@@ -68,7 +97,7 @@ def _apex_stretch(discretised, w) -> float:
     f = lambda lam: float(law.sphere_tension(lam)) - tension
     lo, hi = 0.5 * extrapolated, 2.0 * extrapolated
     if f(lo) < 0 < f(hi):
-        inverted = brentq(f, lo, hi, xtol=1e-15)
+        inverted = bracketed_root(f, lo, hi, xtol=1e-15)
         if abs(inverted - extrapolated) < 1e-3 * extrapolated:
             return inverted
     return extrapolated

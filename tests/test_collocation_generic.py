@@ -194,3 +194,11 @@ def test_block_evaluator_matches_the_expanded_graph(model, values, intervals):
     assert np.array_equal(J.indptr, J0.indptr) and np.array_equal(J.indices, J0.indices)
     assert np.max(np.abs(F - F0)) <= 1e-14 * (1 + np.max(np.abs(F0)))
     assert np.max(np.abs(J.data - J0.data)) <= 1e-14 * (1 + np.max(np.abs(J0.data)))
+
+
+def test_bracketed_root_finds_roots_to_the_requested_tolerance():
+    from shells.profile import bracketed_root
+
+    assert abs(bracketed_root(lambda x: x ** 3 - 2.0, 0.0, 2.0) - 2.0 ** (1 / 3)) < 4e-16
+    assert abs(bracketed_root(lambda x: np.tanh(50.0 * (x - 0.3)), 0.0, 1.0) - 0.3) < 4e-16  # steep: bisection steps
+    assert abs(bracketed_root(lambda x: np.exp(x) - 1e-3, -20.0, 5.0) - np.log(1e-3)) < 1e-14
