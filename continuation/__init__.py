@@ -61,6 +61,7 @@ natural      :func:`natural_steps`, :func:`natural_continuation`
 results      Branch, BranchPoint, SpecialPoint, SpecialLabel, SpecialKind, StopReason
 """
 from .errors import DroploonError, InvalidInputError, InvalidOptionError, SingularMatrixError
+from .external import ExternalProblem
 from .hooks import AdaptationTest, AdaptHook, PointCallback, PolishHook
 from .linalg import (
     BorderedAssembler,
@@ -103,6 +104,7 @@ __all__ = [
     "AdaptationTest",
     # problem and options
     "Problem",
+    "ExternalProblem",
     "ContinuationOptions",
     "NewtonSettings",
     "LocateSettings",

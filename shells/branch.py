@@ -27,11 +27,11 @@ import time
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-import casadi as ca
 import numpy as np
 
-from continuation import ContinuationOptions, LocateSettings, NewtonSettings, Problem, SpecialKind, continuation
-from continuation.collocation import CondensedSolver, prolongate
+from continuation import ContinuationOptions, ExternalProblem, LocateSettings, NewtonSettings, Problem, SpecialKind, continuation
+from continuation.collocation import prolongate
+from continuation.collocation.problem import CollocationFunctions
 
 from .collocation import adapted_nodes, compiled_bvp
 from .mesh import Discretisation, graded_mesh
@@ -147,33 +147,17 @@ class DroploonProblems:
     def _build(self, intervals: int) -> Problem:
         d = self.base
         bvp = compiled_bvp(self.scene.model, intervals, d.degree, d.scheme)
-        u = ca.SX.sym("u", bvp.size)
-        p = ca.SX.sym("lambda_A")
-        theta = ca.SX.sym("theta", bvp.theta_size - 1)
-        full = ca.vertcat(theta, p)
-        outputs = dict(zip(bvp.output_names, ca.vertsplit(bvp.outputs(u, full))))
-        residual = ca.Function("droploon", [u, p, theta], [bvp.residual(u, full)])
-        scalar = lambda name, expr: ca.Function(name, [u, p, theta], [expr])
         # every declared observable is carried along the branch (lambda_A is the parameter itself)
-        monitors = {name: scalar(name, outputs[name]) for name in bvp.observable_names if name != "area_stretch"}
+        monitors = {name: name for name in bvp.observable_names if name != "area_stretch"}
         events = {
-            "pressure_low": scalar("pressure_low", outputs["pressure"] - self.pressure_stop),
+            "pressure_low": ("pressure", self.pressure_stop),
             # the apex stress is ~ DeltaP_hat R near the critical stretch: stop only well below
-            "apex_stress_low": scalar("apex_stress_low", outputs["apex_stress"] - 0.1 * self.pressure_stop),
+            "apex_stress_low": ("apex_stress", 0.1 * self.pressure_stop),
         }
+        functions = CollocationFunctions(bvp.kernel, intervals, "target", monitors, events)
         # static condensation of the collocation Jacobian for every (bordered) factorisation of
         # the engine: u is the BVP unknown vector, so J_u is the BVP Jacobian (same pattern)
-        solver = bvp.condensed_solver
-        problem = Problem(residual, monitors=monitors, events=events, name=f"droploon N={intervals}",
-                          linear_solver=solver)
-        if solver is not None and not solver.matches(problem.jacobian_pattern):
-            try:
-                problem.linear_solver = CondensedSolver(bvp.layout, problem.jacobian_pattern,
-                                                        left_rows=bvp.rows["left"].stop)
-            except ValueError:
-                problem.linear_solver = None  # SuperLU
-        return problem
-
+        return ExternalProblem(functions, name=f"droploon N={intervals}", linear_solver=bvp.condensed_solver)
 
 
 # ---------------------------------------------------------------------------- hooks
@@ -292,7 +276,7 @@ class _MeshController:
         # what depends on the solution is recorded again for the polished point
         point.arrays.update(self._profile(disc, w), mesh=disc.nodes.copy())
         slopes = dict(zip(disc.bvp.observable_names,
-                          np.asarray(disc.bvp.outputs_jacobian(w, np.append(point.theta, point.p)).full()) @ point.tangent[:-1]))
+                          disc.bvp.observable_gradients(w, np.append(point.theta, point.p)) @ point.tangent[:-1]))
         point.monitor_slopes = {name: float(slopes[name]) for name in point.monitor_slopes}
         point.special = dataclasses.replace(point.special, p=float(point.p))
         return True

@@ -87,7 +87,11 @@ def branch_dataset(scene, settings, problems, branches: dict) -> Table:
     if reference_index is None:  # no point at all (the start failed): nothing is known to be stable
         stable_volume = stable_pressure = np.zeros(n, dtype=bool)
     else:
-        stable_volume, stable_pressure = stability_flags(vol_sign, derivs[:, 0], derivs[:, 1], reference_index)
+        # located folds are marginal: their slope (or determinant) sign is rounding noise
+        fold_pressure = np.array([pt.is_special(SpecialKind.FOLD, "pressure") for _, _, pt in ordered], dtype=bool)
+        fold_volume = np.array([pt.is_special(SpecialKind.FOLD, "volume_stretch") for _, _, pt in ordered], dtype=bool)
+        stable_volume, stable_pressure = stability_flags(vol_sign, derivs[:, 0], derivs[:, 1], reference_index,
+                                                         marginal_pressure=fold_pressure, marginal_volume=fold_volume)
     labels = []
     for i, (_, _, pt) in enumerate(ordered):
         lo = pressure[max(i - 1, 0)]

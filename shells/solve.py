@@ -45,7 +45,7 @@ def _sensitivity(discretised, w, theta, factorization, pressure_only: bool = Fal
     pressure = float(dw[bvp.layout.global_position("pressure")])
     if pressure_only:
         return {"pressure": pressure}
-    gradient = np.asarray(bvp.outputs_jacobian(w, theta).full())
+    gradient = bvp.observable_gradients(w, theta)
     out = dict(zip(bvp.observable_names, (float(v) for v in gradient @ dw)))
     out["pressure"] = pressure
     return out

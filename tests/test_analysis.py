@@ -312,3 +312,16 @@ def test_study_modules_are_loaded_on_access_only():
     assert analysis.paper.__name__ == "analysis.paper"
     with pytest.raises(AttributeError):
         analysis.no_such_thing
+
+
+def test_marginal_points_are_reported_not_stable_whatever_the_rounding_of_their_slope():
+    from analysis.stability import stability_flags
+
+    sign = np.array([1, 1, 1, 1])
+    dp = np.array([1.0, 1e-17, -1e-17, -1.0])  # a located maximum at index 1 or 2: rounding decides the sign
+    dv = np.ones(4)
+    plain = stability_flags(sign, dp, dv, 0)
+    assert list(plain.pressure_control) == [True, True, False, False]
+    marginal = stability_flags(sign, dp, dv, 0, marginal_pressure=np.array([False, True, False, False]))
+    assert list(marginal.pressure_control) == [True, False, False, False]
+    assert list(stability_flags(sign, dp, dv, 0, marginal_volume=np.array([False, False, True, False])).volume_control) == [True, True, False, True]

@@ -4,6 +4,14 @@ For the twelve paper branches (neo-Hooke, alpha in {0.1, 0.5, 1, 10}, rho in {0.
 pressure maxima, critical stretches and the exact sample points (lambda_A = 1.5, 2, 3, 4, the
 reference state and the pressure targets of the deflation) agree to <= 1e-12; so do single
 solves of every law under area, volume and pressure control.
+
+The redesign (issue 7) kept every number bitwise.  The kernel evaluation of the collocation
+system (issue 8: kernels built once per law type and degree and mapped over the intervals)
+changes Jacobian entries at the rounding level (1e-17); a solve converged to its Newton
+tolerance moves within that tolerance.  The points of the deflation that are re-solved under
+pressure control (``pressure=...`` targets and ``pressure_stop``, Newton tolerance 1e-11) are
+therefore compared to :data:`POLISH_TOL` in the quantities they do not fix (volume, apex
+stress); measured: <= 8.2e-12.  Everything else still agrees to <= 1.5e-13.
 """
 from __future__ import annotations
 
@@ -18,6 +26,8 @@ import shells
 
 BASELINE = json.loads((pathlib.Path(__file__).parent / "baseline" / "baseline.json").read_text())
 TOL = 1e-12
+#: the Newton tolerance (1e-11) of the pressure-controlled re-solve of the deflation's exact points
+POLISH_TOL = 1e-11
 SAMPLE_PREFIXES = ("area_stretch=", "pressure=", "stretch_max", "reference", "pressure_maximum", "pressure_stop")
 LAWS = {
     "gibbs": lambda: shells.Gibbs(alpha=1.0),
@@ -50,8 +60,10 @@ def test_paper_branch_numbers_are_kept(traced, rec):
     assert set(new) == set(old)
     for label, i_old in old.items():
         i = new[label]
+        polished = label.startswith(("pressure=", "pressure_stop"))
         for key in ("area_stretch", "pressure", "volume_stretch", "apex_stress"):
-            assert _close(float(ds[key].values[i]), rec[key][i_old]), (label, key, float(ds[key].values[i]), rec[key][i_old])
+            tol = POLISH_TOL if polished and key in ("volume_stretch", "apex_stress") else TOL
+            assert _close(float(ds[key].values[i]), rec[key][i_old], tol), (label, key, float(ds[key].values[i]), rec[key][i_old])
         assert _close(float(ds.lambda_s.values[i, -1]), rec["lambda_s_rim"][i_old]), (label, "lambda_s at the rim")
     assert _close(ds.attrs["critical_area_stretch"], rec["critical_area_stretch"])
     assert ds.attrs["inflation_stop_reason"] == rec["inflation_stop_reason"]
@@ -59,6 +71,9 @@ def test_paper_branch_numbers_are_kept(traced, rec):
     for key in ("stable_pressure_control", "stable_volume_control"):
         flags_old = {lbl: rec[key][i] for lbl, i in old.items()}
         flags_new = {lbl: int(ds[key].values[i]) for lbl, i in new.items()}
+        # the pressure maximum is marginal under pressure control: recorded before as the sign of a
+        # rounding-level slope (1 on 4 of the 12 branches), now reported not stable by definition
+        flags_old["pressure_maximum"] = 0 if key == "stable_pressure_control" else flags_old["pressure_maximum"]
         assert flags_new == flags_old, key
 
 

@@ -15,7 +15,14 @@ import scipy.sparse.linalg as sparse_linalg
 
 import continuation.collocation.condensation as linsolve
 import shells
-from continuation import ContinuationOptions, LocateSettings, NewtonSettings, Problem, SingularMatrixError, continuation
+from continuation import (
+    ContinuationOptions,
+    ExternalProblem,
+    LocateSettings,
+    NewtonSettings,
+    SingularMatrixError,
+    continuation,
+)
 from continuation.collocation.condensation import CondensedFactorization, CondensedSolver, SuperLUFactorization, condensed_solver
 from shells.branch import DroploonProblems
 from shells.solve import Discretised
@@ -252,8 +259,7 @@ def test_engine_uses_the_solver_and_finds_the_same_fold():
     problem = problems.problem(12)
     assert isinstance(problem.linear_solver, CondensedSolver)
     calls = []
-    plain = Problem(problem.residual_function, monitors=problem.differentiable_monitors,
-                    events=problem.events, name="superlu")
+    plain = ExternalProblem(problem.functions, name="superlu")
 
     class NoTransposed:  # a factory whose factorisations lack solve_transposed
         def __init__(self, solver):
@@ -265,8 +271,7 @@ def test_engine_uses_the_solver_and_finds_the_same_fold():
             return type("F", (), {"solve": staticmethod(factorization.solve),
                                   "determinant_sign": staticmethod(factorization.determinant_sign)})()
 
-    custom = Problem(problem.residual_function, monitors=problem.differentiable_monitors,
-                     events=problem.events, name="custom", linear_solver=NoTransposed(problem.linear_solver))
+    custom = ExternalProblem(problem.functions, name="custom", linear_solver=NoTransposed(problem.linear_solver))
     start = Discretised(scene, base)
     options = ContinuationOptions(ds=0.05, ds_max=0.1, p_max=2.5, fold_monitors=("pressure",),
                                   permc_spec="NATURAL", newton=NewtonSettings(step_tol=1e-10),

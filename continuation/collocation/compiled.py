@@ -34,7 +34,11 @@ from .model import BVPModel, EndView, StageView
 from .scheme import CollocationScheme
 from .scheme import scheme as get_scheme
 
-__all__ = ["CompiledBVP", "Layout", "ParameterLayout", "compiled_bvp"]
+__all__ = ["CompiledBVP", "Layout", "ParameterLayout", "compiled_bvp", "BACKENDS"]
+
+#: how the discretised functions are evaluated: "kernel" (per-(model, degree) kernels mapped over
+#: the intervals, nothing built per mesh size) or "expanded" (one CasADi graph per mesh size)
+BACKENDS = ("kernel", "expanded")
 
 
 class ParameterLayout:
@@ -206,17 +210,46 @@ class CompiledBVP:
     * ``parameter_jacobian(w, theta)`` -> dF/dtheta (built on first use)
     """
 
-    def __init__(self, model: BVPModel, intervals: int, degree: int, kind: str):
+    def __init__(self, model: BVPModel, intervals: int, degree: int, kind: str, backend: str = "kernel",
+                 key: Any = None):
         self.model = model
         self.scheme: CollocationScheme = get_scheme(degree, kind)
         self.intervals = int(intervals)
         if self.intervals < 1:
             raise ValueError(f"intervals must be >= 1, got {intervals!r}")
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+        self.backend = backend
         self.layout = Layout(model, self.intervals, self.scheme.degree)
         self.parameters = ParameterLayout([("mesh", self.intervals + 1)] + [(name, 1) for name in model.parameters])
         self.output_names = model.outputs
         self.observable_names = tuple(model.observables)
-        self._build()
+        if backend == "expanded":
+            self._build()
+        else:
+            from .kernel import BlockEvaluator, kernel
+
+            self.kernel = kernel(model, self.scheme.degree, kind, key)
+            self.block_evaluator = BlockEvaluator(self.kernel, self.intervals)
+            self.jacobian_pattern = self.block_evaluator.pattern
+            k, n, block_rows = self.kernel, self.intervals, self.kernel.R
+            self.rows = {
+                "left": slice(0, k.n_left),
+                "intervals": slice(k.n_left, k.n_left + n * block_rows),
+                "right": slice(k.n_left + n * block_rows, k.n_left + n * block_rows + k.n_right),
+                "equations": slice(self.layout.size - k.n_eq, self.layout.size),
+            }
+            if k.n_left + n * block_rows + k.n_right + k.n_eq != self.layout.size:
+                raise ValueError(f"{model.name}: {k.n_left} left + {k.n_right} right conditions + {k.n_eq} equations "
+                                 f"do not close the system ({self.layout.size} unknowns)")
+
+    def __getattr__(self, name: str) -> Any:
+        # the CasADi functions of the expanded graph (residual, residual_jacobian, outputs,
+        # outputs_jacobian) are built on first use only: the kernel backend does not need them
+        if name in ("residual", "residual_jacobian", "outputs", "outputs_jacobian", "_symbols") and name not in self.__dict__:
+            self._build()
+            return self.__dict__[name]
+        raise AttributeError(name)
 
     @property
     def size(self) -> int:
@@ -288,6 +321,15 @@ class CompiledBVP:
         diagnostics = [fn(view) for fn in m.diagnostics.values()]
         outputs = ca.vertcat(*observables, *diagnostics)
         jac = sparse_jacobian(residual, w)
+        if self.backend == "kernel":  # the kernel's Jacobian pattern and row blocks are authoritative
+            assert residual.numel() == lay.size
+            self.__dict__["residual"] = ca.Function("residual", [w, theta], [residual])
+            self.__dict__["residual_jacobian"] = ca.Function("residual_jacobian", [w, theta], [residual, jac])
+            self.__dict__["outputs"] = ca.Function("outputs", [w, theta], [outputs])
+            self.__dict__["outputs_jacobian"] = ca.Function(
+                "outputs_jacobian", [w, theta], [sparse_jacobian(ca.vertcat(*observables), w, min_dense=0)])
+            self.__dict__["_symbols"] = (w, theta, residual)
+            return
         self.residual = ca.Function("residual", [w, theta], [residual])
         self.residual_jacobian = ca.Function("residual_jacobian", [w, theta], [residual, jac])
         self.outputs = ca.Function("outputs", [w, theta], [outputs])
@@ -309,8 +351,10 @@ class CompiledBVP:
         return ca.Function("parameter_jacobian", [w, theta], [ca.jacobian(residual, theta)])
 
     @cached_property
-    def evaluator(self) -> "SparseEvaluator":
+    def evaluator(self) -> Any:
         """The buffered (F, J) evaluator of this BVP (one per compiled BVP; not re-entrant)."""
+        if self.backend == "kernel":
+            return self.block_evaluator
         from .newton import SparseEvaluator
 
         return SparseEvaluator(self.residual_jacobian, self.jacobian_pattern, self.size, self.theta_size)
@@ -327,23 +371,33 @@ class CompiledBVP:
 
     def output_values(self, w: np.ndarray, theta: np.ndarray) -> Dict[str, float]:
         """Observables and diagnostics by name."""
-        values = np.asarray(self.outputs(w, theta), dtype=float).ravel()
+        if self.backend == "kernel":
+            values = self.block_evaluator.outputs(w, theta)
+        else:
+            values = np.asarray(self.outputs(w, theta), dtype=float).ravel()
         return dict(zip(self.output_names, (float(v) for v in values)))
+
+    def observable_gradients(self, w: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """d(observables)/dw at (w, theta), shape (number of observables, n)."""
+        if self.backend == "kernel":
+            return self.block_evaluator.observable_gradients(w, theta)
+        return np.asarray(self.outputs_jacobian(w, theta).full())
 
 
 if False:  # pragma: no cover - typing only
-    from .newton import SparseEvaluator
+    pass
 
 _CACHE: Dict[Tuple[Any, ...], CompiledBVP] = {}
 
 
-def compiled_bvp(model: BVPModel, intervals: int, degree: int, kind: str, key: Any = None) -> CompiledBVP:
+def compiled_bvp(model: BVPModel, intervals: int, degree: int, kind: str, key: Any = None,
+                 backend: str = "kernel") -> CompiledBVP:
     """The cached :class:`CompiledBVP` of a model and discretisation structure.
 
     ``key`` identifies the model structure (default: the model object itself); models that
     differ only in parameter values share their compiled functions.
     """
-    cache_key = (model if key is None else key, int(intervals), int(degree), kind)
+    cache_key = (model if key is None else key, int(intervals), int(degree), kind, backend)
     if cache_key not in _CACHE:
-        _CACHE[cache_key] = CompiledBVP(model, intervals, degree, kind)
+        _CACHE[cache_key] = CompiledBVP(model, intervals, degree, kind, backend=backend, key=key)
     return _CACHE[cache_key]

@@ -88,7 +88,16 @@ class Kernel:
         self.int_pattern = jac_int.sparsity()
         self.interval = ca.Function(
             "interval_kernel", [block, x_next, t0, h, g, params],
-            [res, ca.densify(jac_res), ints, ca.densify(jac_int), ext])
+            [res, ca.densify(jac_res), ints, ca.densify(jac_int), ext,
+             ca.densify(ca.jacobian(res, params)), ca.densify(ca.jacobian(ints, params))])
+        # second derivatives: grad_z (grad(omega^T res + mu^T ints) . v) over z = (block, x_next, g, params)
+        omega, mu = ca.SX.sym("omega", self.R), ca.SX.sym("mu", self.K)
+        z = ca.vertcat(unknowns, params)
+        v = ca.SX.sym("v", z.numel())
+        weighted = ca.dot(omega, res) + (ca.dot(mu, ints) if self.K else 0)
+        directional = ca.dot(ca.gradient(weighted, z), v)
+        self.interval_hvp = ca.Function(
+            "interval_hvp", [block, x_next, t0, h, g, params, omega, mu, v], [ca.densify(ca.gradient(directional, z))])
         # ---- ends
         n_x = self.n_x
         xl, xr = ca.SX.sym("x_left", n_x), ca.SX.sym("x_right", n_x)
@@ -103,13 +112,27 @@ class Kernel:
                             for rows in (model.left(view), model.right(view), model.equations(view)))
         self.n_left, self.n_right, self.n_eq = left.numel(), right.numel(), eqs.numel()
         rows = ca.vertcat(left, right, eqs)
+        if ca.depends_on(rows, E_sym) if self.E else False:
+            raise ValueError(f"{model.name}: boundary conditions and equations must not use extrema (not differentiable)")
         obs = ca.vertcat(*[fn(view) for fn in model.observables.values()]) if model.observables else ca.SX(0, 1)
         diag = ca.vertcat(*[fn(view) for fn in model.diagnostics.values()]) if model.diagnostics else ca.SX(0, 1)
+        self.n_obs = obs.numel()
+        #: the ends' local variables y = (x_left, x_right, g) and the integrals I
         local = ca.vertcat(xl, xr, g, I_sym)
         self.ends = ca.Function(
             "ends_kernel", [xl, xr, g, params, I_sym, E_sym],
-            [rows, ca.densify(ca.jacobian(rows, local)), obs, ca.densify(ca.jacobian(obs, local)), diag])
+            [rows, ca.densify(ca.jacobian(rows, local)), obs, ca.densify(ca.jacobian(obs, local)), diag,
+             ca.densify(ca.jacobian(rows, params)), ca.densify(ca.jacobian(obs, params))])
         self.rows_pattern = ca.jacobian(rows, local).sparsity()
+        # second derivatives of w_rows^T rows + w_obs^T obs over (x_left, x_right, g, params, I)
+        w_rows, w_obs = ca.SX.sym("w_rows", rows.numel()), ca.SX.sym("w_obs", self.n_obs)
+        e = ca.vertcat(xl, xr, g, params, I_sym)
+        v_e = ca.SX.sym("v_e", e.numel())
+        weighted_ends = ca.dot(w_rows, rows) + (ca.dot(w_obs, obs) if self.n_obs else 0)
+        gradient_e = ca.gradient(weighted_ends, e)
+        self.ends_hvp = ca.Function(
+            "ends_hvp", [xl, xr, g, params, I_sym, E_sym, w_rows, w_obs, v_e],
+            [ca.densify(ca.gradient(ca.dot(gradient_e, v_e), e)), ca.densify(gradient_e)])
 
 
 @lru_cache(maxsize=None)
@@ -212,7 +235,7 @@ class BlockEvaluator:
         a_g[:] = g
         a_p[:] = params
         self.mapped()
-        res, jres, ints, jints, ext = self.mapped.outputs
+        res, jres, ints, jints, ext = self.mapped.outputs[:5]
         jres = jres.reshape(N, k.C, k.R)  # interval-major, column-major (C, R) per interval
         F = np.empty(n)
         F[self.top:self.top + N * k.R] = res
@@ -247,3 +270,29 @@ class BlockEvaluator:
         J = self._template.copy()
         J.data[:] = values[self._order]
         return F, J
+
+    def _observables(self, w: np.ndarray, theta: np.ndarray) -> None:
+        self(w, theta)  # the mapped interval kernel and the ends kernel at (w, theta)
+
+    def outputs(self, w: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """The observables then the diagnostics at (w, theta)."""
+        self._observables(w, theta)
+        return np.concatenate([self.ends.outputs[2], self.ends.outputs[4]])
+
+    def observable_gradients(self, w: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """d(observables)/dw, shape (n_obs, n): through the end states, the globals and the integrals."""
+        self._observables(w, theta)
+        k, N, n = self.kernel, self.N, self.n
+        n_x, B, n_g, K = k.n_x, k.B, k.n_g, k.K
+        obs_local = self.ends.outputs[3].reshape(-1, k.n_obs).T
+        grad = np.zeros((k.n_obs, n))
+        grad[:, :n_x] += obs_local[:, :n_x]
+        grad[:, N * B:N * B + n_x] += obs_local[:, n_x:2 * n_x]
+        grad[:, self.g_cols] += obs_local[:, 2 * n_x:2 * n_x + n_g]
+        if K:
+            jints = self.mapped.outputs[3].reshape(N, B + n_g, K)
+            dIdw = np.zeros((K, n))
+            dIdw[:, :N * B] = jints[:, :B, :].reshape(N * B, K).T
+            dIdw[:, self.g_cols] += jints[:, B:, :].sum(axis=0).T
+            grad += obs_local[:, 2 * n_x + n_g:] @ dIdw
+        return grad
