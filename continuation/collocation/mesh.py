@@ -6,17 +6,24 @@ moved (graded, adapted) without rebuilding anything.
 """
 from __future__ import annotations
 
+from typing import Callable, Tuple, Union
+
 import numpy as np
+
+from .._typing import ArrayLike, FloatArray
 
 __all__ = ["uniform_mesh", "equidistribute", "check_mesh"]
 
+#: a mesh density: a function of t, or its values (t, M) at increasing sample points
+Density = Union[Callable[[FloatArray], ArrayLike], Tuple[ArrayLike, ArrayLike]]
 
-def uniform_mesh(intervals: int) -> np.ndarray:
+
+def uniform_mesh(intervals: int) -> FloatArray:
     """N + 1 equally spaced nodes on [0, 1]."""
     return np.linspace(0.0, 1.0, int(intervals) + 1)
 
 
-def equidistribute(density, intervals: int, samples: int = 4001) -> np.ndarray:
+def equidistribute(density: Density, intervals: int, samples: int = 4001) -> FloatArray:
     """Nodes that equidistribute a positive ``density(t)`` on [0, 1] (N + 1 nodes).
 
     Parameters
@@ -40,7 +47,7 @@ def equidistribute(density, intervals: int, samples: int = 4001) -> np.ndarray:
     return nodes
 
 
-def check_mesh(nodes, intervals: int) -> np.ndarray:
+def check_mesh(nodes: ArrayLike, intervals: int) -> FloatArray:
     """Validate N + 1 strictly increasing nodes from 0 to 1; returns them as floats."""
     nodes = np.asarray(nodes, dtype=float)
     if nodes.shape != (intervals + 1,):

@@ -10,9 +10,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import lru_cache
+from typing import Tuple
 
 import casadi as ca
 import numpy as np
+
+from .._typing import ArrayLike, FloatArray
 
 __all__ = ["CollocationScheme", "SCHEMES"]
 
@@ -33,12 +36,12 @@ class CollocationScheme:
 
     degree: int = 4
     kind: str = "legendre"
-    tau: np.ndarray = field(init=False, repr=False, compare=False)
-    derivative: np.ndarray = field(init=False, repr=False, compare=False)
-    end: np.ndarray = field(init=False, repr=False, compare=False)
-    weights: np.ndarray = field(init=False, repr=False, compare=False)
+    tau: FloatArray = field(init=False, repr=False, compare=False)
+    derivative: FloatArray = field(init=False, repr=False, compare=False)
+    end: FloatArray = field(init=False, repr=False, compare=False)
+    weights: FloatArray = field(init=False, repr=False, compare=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not (isinstance(self.degree, (int, np.integer)) and 1 <= int(self.degree) <= 9):
             raise ValueError(f"collocation degree must be an integer in [1, 9], got {self.degree!r}")
         if self.kind not in SCHEMES:
@@ -57,27 +60,27 @@ class CollocationScheme:
         return 2 * self.degree if self.kind == "legendre" else 2 * self.degree - 1
 
     @property
-    def nodes(self) -> np.ndarray:
+    def nodes(self) -> FloatArray:
         """Interpolation nodes [0, tau_1, ..., tau_d], shape (d + 1,)."""
         return np.concatenate([[0.0], self.tau])
 
-    def interpolation_matrix(self, x) -> np.ndarray:
+    def interpolation_matrix(self, x: ArrayLike) -> FloatArray:
         """Lagrange basis on :attr:`nodes` evaluated at points ``x`` in [0, 1], shape (len(x), d + 1)."""
         return _lagrange_matrix(tuple(self.nodes), np.atleast_1d(np.asarray(x, dtype=float)))
 
-    def stage_interpolation_matrix(self, x) -> np.ndarray:
+    def stage_interpolation_matrix(self, x: ArrayLike) -> FloatArray:
         """Lagrange basis on the collocation points tau_1..tau_d (for algebraic unknowns), shape (len(x), d)."""
         return _lagrange_matrix(tuple(self.tau), np.atleast_1d(np.asarray(x, dtype=float)))
 
 
-def _lagrange_matrix(nodes: tuple, x: np.ndarray) -> np.ndarray:
-    nodes = np.asarray(nodes)
-    n = len(nodes)
+def _lagrange_matrix(nodes: Tuple[float, ...], x: FloatArray) -> FloatArray:
+    points = np.asarray(nodes)
+    n = len(points)
     out = np.ones((len(x), n))
     for j in range(n):  # loop over the d + 1 basis functions, not over mesh points
         for m in range(n):
             if m != j:
-                out[:, j] *= (x - nodes[m]) / (nodes[j] - nodes[m])
+                out[:, j] *= (x - points[m]) / (points[j] - points[m])
     return out
 
 
