@@ -7,20 +7,29 @@ number of intervals equidistributes the monitor M = theta^(1/(d+1)); the number 
 then chosen by the caller (e.g. from an a posteriori error estimate).
 
 The functions take a *discretised* object: anything with ``bvp`` (a
-:class:`~continuation.collocation.CompiledBVP`) and ``nodes`` (its mesh).
+:class:`~continuation.collocation.CompiledBVP`) and ``nodes`` (its mesh), see
+:class:`~continuation.collocation.protocols.Discretised`.
 """
 from __future__ import annotations
 
 from math import factorial
+from typing import TYPE_CHECKING, Callable, Optional, Tuple
 
 import numpy as np
 
+from .._typing import FloatArray
 from .mesh import equidistribute
+
+if TYPE_CHECKING:
+    from .protocols import Discretised
+
+#: an additional mesh density as a function of t (evaluated at the interval midpoints)
+ExtraDensity = Callable[[FloatArray], FloatArray]
 
 __all__ = ["derivative_jumps", "monitor_density", "adapted_nodes"]
 
 
-def _leading_weights(nodes: np.ndarray) -> np.ndarray:
+def _leading_weights(nodes: FloatArray) -> FloatArray:
     """d! / prod_{m != k} (tau_k - tau_m): the d-th derivative of the interpolant of values v is sum_k w_k v_k."""
     n = len(nodes)
     weights = np.empty(n)
@@ -29,7 +38,7 @@ def _leading_weights(nodes: np.ndarray) -> np.ndarray:
     return weights * factorial(n - 1)
 
 
-def derivative_jumps(discretised, w: np.ndarray) -> np.ndarray:
+def derivative_jumps(discretised: Discretised, w: FloatArray) -> FloatArray:
     """Estimate of |d^(d+1) x / dt^(d+1)| per interval (max over scaled states), shape (N,)."""
     lay, sch = discretised.bvp.layout, discretised.bvp.scheme
     z, _ = lay.states(w)  # (N, n_x, d + 1)
@@ -41,10 +50,12 @@ def derivative_jumps(discretised, w: np.ndarray) -> np.ndarray:
     theta = np.zeros_like(dth)
     theta[:-1] = np.maximum(theta[:-1], jump)
     theta[1:] = np.maximum(theta[1:], jump)
-    return np.max(theta, axis=1)
+    jumps: FloatArray = np.max(theta, axis=1)
+    return jumps
 
 
-def monitor_density(discretised, w: np.ndarray, floor_fraction: float = 0.05, extra_density=None) -> tuple:
+def monitor_density(discretised: Discretised, w: FloatArray, floor_fraction: float = 0.05,
+                    extra_density: Optional[ExtraDensity] = None) -> Tuple[FloatArray, FloatArray]:
     """Piecewise-constant equidistribution density (t, M) on the current mesh.
 
     ``floor_fraction`` keeps a uniform background (a fraction of the mean density) so that
@@ -70,7 +81,8 @@ def monitor_density(discretised, w: np.ndarray, floor_fraction: float = 0.05, ex
     return t, m
 
 
-def adapted_nodes(discretised, w: np.ndarray, intervals: int = None, extra_density=None) -> np.ndarray:
+def adapted_nodes(discretised: Discretised, w: FloatArray, intervals: Optional[int] = None,
+                  extra_density: Optional[ExtraDensity] = None) -> FloatArray:
     """Nodes that equidistribute the monitor of the solution ``w`` (same N unless ``intervals``)."""
     t, m = monitor_density(discretised, w, extra_density=extra_density)
     return equidistribute((t, m), intervals or discretised.bvp.intervals)

@@ -1,18 +1,25 @@
 """Evaluation of collocation solutions between mesh points and transfer between meshes.
 
 The functions take *discretised* objects: anything with ``bvp`` (a
-:class:`~continuation.collocation.CompiledBVP`) and ``nodes`` (its mesh on [0, 1]).
+:class:`~continuation.collocation.CompiledBVP`) and ``nodes`` (its mesh on [0, 1]), see
+:class:`~continuation.collocation.protocols.Discretised`.
 """
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import TYPE_CHECKING, Tuple
 
 import numpy as np
+
+from .._typing import ArrayLike, FloatArray, IntArray
+
+if TYPE_CHECKING:
+    from .protocols import Discretised
 
 __all__ = ["locate", "evaluate_states", "evaluate_algebraic", "prolongate"]
 
 
-def locate(nodes: np.ndarray, t: np.ndarray):
+def locate(nodes: FloatArray, t: ArrayLike) -> Tuple[IntArray, FloatArray]:
     """Interval index and local coordinate tau in [0, 1] of points t in [0, 1]."""
     t = np.asarray(t, dtype=float)
     index = np.clip(np.searchsorted(nodes, t, side="right") - 1, 0, len(nodes) - 2)
@@ -20,26 +27,28 @@ def locate(nodes: np.ndarray, t: np.ndarray):
     return index, (t - nodes[index]) / h
 
 
-def evaluate_states(discretised, w: np.ndarray, t: np.ndarray) -> np.ndarray:
+def evaluate_states(discretised: Discretised, w: FloatArray, t: ArrayLike) -> FloatArray:
     """States at normalised arclengths t, shape (n_x, len(t)) (degree-d polynomials per interval)."""
     lay, sch = discretised.bvp.layout, discretised.bvp.scheme
     z, _ = lay.states(w)  # (N, n_x, d + 1)
     index, tau = locate(discretised.nodes, t)
     basis = sch.interpolation_matrix(tau)  # (M, d + 1)
-    return np.einsum("mk,mxk->xm", basis, z[index])
+    states: FloatArray = np.einsum("mk,mxk->xm", basis, z[index])
+    return states
 
 
-def evaluate_algebraic(discretised, w: np.ndarray, t: np.ndarray) -> np.ndarray:
+def evaluate_algebraic(discretised: Discretised, w: FloatArray, t: ArrayLike) -> FloatArray:
     """Algebraic unknowns at t from the degree d - 1 polynomial through the stage values, shape (n_y, len(t))."""
     lay, sch = discretised.bvp.layout, discretised.bvp.scheme
     y = lay.algebraic(w)  # (N, n_y, d)
     index, tau = locate(discretised.nodes, t)
     basis = sch.stage_interpolation_matrix(tau)
-    return np.einsum("mk,mxk->xm", basis, y[index])
+    algebraic: FloatArray = np.einsum("mk,mxk->xm", basis, y[index])
+    return algebraic
 
 
 @lru_cache(maxsize=32)
-def _halving_matrices(degree: int, kind: str):
+def _halving_matrices(degree: int, kind: str) -> Tuple[FloatArray, FloatArray, FloatArray]:
     """Interpolation matrices from one interval to its two halves (node and stage values).
 
     Returns (states (2 (d+1), d+1), end (d+1,), algebraic (2 d, d)): rows are the fine nodes
@@ -53,7 +62,7 @@ def _halving_matrices(degree: int, kind: str):
     return sch.interpolation_matrix(node_points), sch.interpolation_matrix(np.array([1.0]))[0], sch.stage_interpolation_matrix(stage_points)
 
 
-def _prolongate_halved(coarse, w: np.ndarray, fine) -> np.ndarray:
+def _prolongate_halved(coarse: Discretised, w: FloatArray, fine: Discretised) -> FloatArray:
     """prolongate() when ``fine`` splits every interval of ``coarse`` in two: constant local matrices."""
     lay_c, lay_f = coarse.bvp.layout, fine.bvp.layout
     states_m, end_m, alg_m = _halving_matrices(lay_c.degree, coarse.bvp.scheme.kind)
@@ -69,7 +78,7 @@ def _prolongate_halved(coarse, w: np.ndarray, fine) -> np.ndarray:
     return lay_f.pack(zf.transpose(0, 2, 1), yf, end, lay_c.globals(w))
 
 
-def prolongate(coarse, w: np.ndarray, fine) -> np.ndarray:
+def prolongate(coarse: Discretised, w: FloatArray, fine: Discretised) -> FloatArray:
     """Unknown vector of ``fine`` interpolating the solution ``w`` of ``coarse`` (same law)."""
     lay_f, sch_f = fine.bvp.layout, fine.bvp.scheme
     if (lay_f.intervals == 2 * coarse.bvp.layout.intervals and sch_f is coarse.bvp.scheme
