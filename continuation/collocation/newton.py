@@ -9,14 +9,33 @@ simplified Newton correction with the old factorisation must shrink), as in scip
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable, Optional, Protocol, Tuple, Union
 
+import casadi as ca
 import numpy as np
 import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
+from .._typing import ArrayLike, FloatArray, IntArray
 from ..errors import SingularMatrixError
+from ..linalg import Factorization
 
 __all__ = ["NewtonResult", "SparseEvaluator", "newton", "factorize_jacobian"]
+
+#: what :func:`newton` iterates on: (w, theta) -> (F, J), J a ``scipy.sparse.csc_matrix``
+Evaluator = Callable[[FloatArray, FloatArray], Tuple[FloatArray, sps.csc_matrix]]
+#: a structured factorisation of J from its nonzeros (e.g. a ``CondensedSolver``)
+StructuredSolver = Callable[[FloatArray], Factorization]
+
+
+class JacobianLU(Protocol):
+    """The factors returned by :func:`factorize_jacobian`: ``solve(rhs)`` (SuperLU or :class:`_Solve`)."""
+
+    def solve(self, rhs: FloatArray) -> FloatArray: ...
+
+
+#: :func:`factorize_jacobian`: the factors, or the exception raised for a singular Jacobian
+FactorizeResult = Union[JacobianLU, SingularMatrixError, np.linalg.LinAlgError, RuntimeError]
 
 
 class SparseEvaluator:
@@ -26,7 +45,7 @@ class SparseEvaluator:
     computed once.  Not re-entrant: one evaluator per thread.
     """
 
-    def __init__(self, function, pattern, size: int, theta_size: int):
+    def __init__(self, function: ca.Function, pattern: Tuple[IntArray, IntArray], size: int, theta_size: int) -> None:
         self.function = function
         self.row, self.colind = pattern
         self.size = size
@@ -35,14 +54,16 @@ class SparseEvaluator:
         self._f = np.zeros(size)
         self._jac = np.zeros(len(self.row))
         self._buffer, self._trigger = function.buffer()
-        self._buffer.set_arg(0, memoryview(self._w))
-        self._buffer.set_arg(1, memoryview(self._theta))
-        self._buffer.set_res(0, memoryview(self._f))
-        self._buffer.set_res(1, memoryview(self._jac))
+        # third-party stubs: casadi's declares a ``size`` argument that its SWIG wrapper rejects
+        # (call-arg), numpy's gives ndarray ``__buffer__`` only for Python >= 3.12 (arg-type)
+        self._buffer.set_arg(0, memoryview(self._w))  # type: ignore[call-arg, arg-type]
+        self._buffer.set_arg(1, memoryview(self._theta))  # type: ignore[call-arg, arg-type]
+        self._buffer.set_res(0, memoryview(self._f))  # type: ignore[call-arg, arg-type]
+        self._buffer.set_res(1, memoryview(self._jac))  # type: ignore[call-arg, arg-type]
         # a validated CSC template: copying it with new values skips SciPy's format checks
         self._template = sps.csc_matrix((np.zeros(len(self.row)), self.row, self.colind), shape=(size, size))
 
-    def __call__(self, w, theta):
+    def __call__(self, w: ArrayLike, theta: ArrayLike) -> Tuple[FloatArray, sps.csc_matrix]:
         self._w[:] = w
         self._theta[:] = theta
         self._trigger()
@@ -55,29 +76,29 @@ class SparseEvaluator:
 class NewtonResult:
     """Outcome of :func:`newton`: the last iterate, whether it converged and why not."""
 
-    w: np.ndarray
+    w: FloatArray
     converged: bool
     iterations: int
     residual_norm: float
     step_norm: float
     message: str
-    lu: object = None
+    lu: Optional[JacobianLU] = None
 
 
 class _Solve:
     """Solve with a factorisation; a non-finite or failed solve gives NaNs (as SuperLU's would)."""
 
-    def __init__(self, factorization):
+    def __init__(self, factorization: Factorization) -> None:
         self.factorization = factorization
 
-    def solve(self, rhs):
+    def solve(self, rhs: FloatArray) -> FloatArray:
         try:
             return self.factorization.solve(rhs)
         except (SingularMatrixError, np.linalg.LinAlgError):
             return np.full(np.shape(rhs), np.nan)
 
 
-def factorize_jacobian(j, linear_solver=None):
+def factorize_jacobian(j: sps.csc_matrix, linear_solver: Optional[StructuredSolver] = None) -> FactorizeResult:
     """LU of the Jacobian (condensed when a solver is given), or the exception if singular.
 
     Returns an object with ``solve(rhs)`` (NaNs if that solve fails), or the
@@ -89,13 +110,15 @@ def factorize_jacobian(j, linear_solver=None):
         except (SingularMatrixError, np.linalg.LinAlgError) as exc:
             return exc
     try:
-        return spla.splu(j, permc_spec="NATURAL")  # the unknowns are already in banded order
+        factors: JacobianLU = spla.splu(j, permc_spec="NATURAL")  # the unknowns are already in banded order
+        return factors
     except RuntimeError as exc:  # "Factor is exactly singular"
         return exc
 
 
-def newton(evaluate, w0, theta, *, tol=1e-11, max_iter=30, min_damping=1.0 / 64, scale=None,
-           linear_solver=None) -> NewtonResult:
+def newton(evaluate: Evaluator, w0: ArrayLike, theta: FloatArray, *, tol: float = 1e-11, max_iter: int = 30,
+           min_damping: float = 1.0 / 64, scale: Optional[ArrayLike] = None,
+           linear_solver: Optional[StructuredSolver] = None) -> NewtonResult:
     """Solve F(w, theta) = 0 by damped Newton.
 
     Parameters
