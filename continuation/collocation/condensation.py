@@ -37,24 +37,34 @@ as SuperLU does for a singular Jacobian.
 """
 from __future__ import annotations
 
-from typing import Dict, Optional
+from typing import TYPE_CHECKING, Any, Dict, Optional, Tuple, Union, cast
 
 import numpy as np
+import numpy.typing as npt
 import scipy.linalg.lapack as lapack
 import scipy.sparse as sparse
 import scipy.sparse.linalg as sparse_linalg
 
+from .._typing import ArrayLike, FloatArray, IntArray
 from ..linalg import (
     BorderedAssembler,
+    BorderedLU,
     SingularMatrixError,
+    SuperLU,
     lu_determinant_sign,
     permutation_parity,
     superlu_factorize,
     superlu_solve,
 )
 
+if TYPE_CHECKING:  # compiled.py imports this module (CompiledBVP.condensed_solver)
+    from .compiled import CompiledBVP, Layout
+
 __all__ = ["CondensedSolver", "CondensedFactorization", "SuperLUFactorization", "condensed_solver",
            "DENSE_LIMIT", "SingularMatrixError"]
+
+#: a CSC sparsity pattern (row indices, column pointers)
+Pattern = Tuple[ArrayLike, ArrayLike]
 
 #: reduced systems up to this size are factorised densely with LAPACK, larger ones with SuperLU
 DENSE_LIMIT = 200
@@ -72,7 +82,7 @@ class _Structure:
     ``left_rows``: the number of rows before the first interval (the left boundary conditions).
     """
 
-    def __init__(self, layout, pattern, left_rows: int):
+    def __init__(self, layout: Layout, pattern: Pattern, left_rows: int) -> None:
         rows, colind = (np.asarray(a, dtype=np.int64) for a in pattern)
         N, n_x, n_y, n_g, d = layout.intervals, layout.n_x, layout.n_y, layout.n_g, layout.degree
         n, B = layout.size, layout.block
@@ -172,7 +182,7 @@ class _Structure:
 class _Plan:
     """Index maps for one number k of borders."""
 
-    def __init__(self, st: _Structure, k: int, dense_limit: int):
+    def __init__(self, st: _Structure, k: int, dense_limit: int) -> None:
         self.k = k
         N, n_x, n_g, m = st.N, st.n_x, st.n_g, st.m
         self.n_r = n_r = st.n_r0 + k
@@ -234,7 +244,9 @@ class _Plan:
         active = np.concatenate([st.active, np.ones((N, k), dtype=bool)], axis=1)  # (N, n_c)
         self.mask1 = np.broadcast_to(active[:, :, None], pos1.shape)
         self.mask2 = np.broadcast_to(active[:, :n_x, None], pos2.shape)
-        self.mask3 = np.broadcast_to(active[:, n_x:].any(axis=0)[:, None], pos3.shape)
+        # (with an axis, numpy's stub types ndarray.any as a scalar or an array)
+        dense_active = cast("npt.NDArray[np.bool_]", active[:, n_x:].any(axis=0))
+        self.mask3 = np.broadcast_to(dense_active[:, None], pos3.shape)
         n_r0 = st.n_r0
         border_cols = (n_r0 + np.arange(k))[None, :] * n_r + np.arange(n_r0)[:, None]  # S[:n_r0, n_r0:]
         border_rows = np.arange(n_r0)[None, :] * n_r + (n_r0 + np.arange(k))[:, None]  # S[n_r0:, :n_r0]
@@ -256,16 +268,18 @@ class _Plan:
 class _ReducedDense:
     """LAPACK LU (getrf) of the dense reduced matrix."""
 
-    def __init__(self, matrix):
+    def __init__(self, matrix: FloatArray) -> None:
         lu, piv, info = lapack.dgetrf(matrix, overwrite_a=1)
         if info > 0:
             raise SingularMatrixError(f"reduced matrix is exactly singular (zero pivot {info})")
         if info < 0:  # pragma: no cover - argument error
             raise ValueError(f"illegal argument {-info} to dgetrf")
-        self.lu, self.piv = lu, piv
+        self.lu: FloatArray = lu
+        self.piv: IntArray = piv
 
-    def solve(self, rhs, transpose: bool):
-        return lapack.dgetrs(self.lu, self.piv, rhs, trans=1 if transpose else 0)[0]
+    def solve(self, rhs: FloatArray, transpose: bool) -> FloatArray:
+        solution: FloatArray = lapack.dgetrs(self.lu, self.piv, rhs, trans=1 if transpose else 0)[0]
+        return solution
 
     def determinant_sign(self) -> int:
         diagonal = np.diagonal(self.lu)
@@ -287,7 +301,7 @@ class _ReducedSuperLU:
 
     backward_tol = 1e-12
 
-    def __init__(self, plan: _Plan, data: np.ndarray, permc_spec: str):
+    def __init__(self, plan: _Plan, data: FloatArray, permc_spec: str) -> None:
         self.plan, self.permc_spec = plan, permc_spec
         shape = (plan.n_r, plan.n_r)
         self.matrix = sparse.csc_matrix((data, plan.indices, plan.indptr), shape=shape)
@@ -305,34 +319,36 @@ class _ReducedSuperLU:
         if self.scaled:
             scaled = data.copy()
             scaled[plan.slot_is_dense] *= row_scales[plan.dense_red[plan.slot_dense_index]]
-            self.lu = self._factor(sparse.csc_matrix((scaled, plan.indices, plan.indptr), shape=shape))
+            self.lu: SuperLU = self._factor(sparse.csc_matrix((scaled, plan.indices, plan.indptr), shape=shape))
         else:
             self.lu = self._factor(self.matrix)
-        self._norms = {}
+        self._norms: Dict[bool, float] = {}
 
-    def _factor(self, matrix):
+    def _factor(self, matrix: sparse.csc_matrix) -> SuperLU:
         try:
             return sparse_linalg.splu(matrix, permc_spec=self.permc_spec)
         except RuntimeError as error:  # "Factor is exactly singular"
             raise SingularMatrixError(str(error)) from error
 
-    def _once(self, rhs, transpose: bool):
+    def _once(self, rhs: FloatArray, transpose: bool) -> FloatArray:
         if transpose:  # S^T = Ss^T D^-1
-            return self.row_scales[:, None] * self.lu.solve(np.ascontiguousarray(rhs), trans="T")
-        return self.lu.solve(np.ascontiguousarray(self.row_scales[:, None] * rhs))
+            scaled: FloatArray = self.row_scales[:, None] * self.lu.solve(np.ascontiguousarray(rhs), trans="T")
+            return scaled
+        solution: FloatArray = self.lu.solve(np.ascontiguousarray(self.row_scales[:, None] * rhs))
+        return solution
 
-    def _backward_error(self, rhs, x, transpose: bool):
+    def _backward_error(self, rhs: FloatArray, x: FloatArray, transpose: bool) -> Tuple[float, FloatArray]:
         matrix = self.matrix.T if transpose else self.matrix
         if transpose not in self._norms:  # infinity norm of S (or S^T) from the CSC data
             magnitude = np.abs(self.matrix.data)
             sums = (np.add.reduceat(magnitude, self.plan.indptr[:-1]) if transpose
                     else np.bincount(self.plan.indices, weights=magnitude, minlength=self.plan.n_r))
             self._norms[transpose] = float(np.max(sums))
-        residual = rhs - matrix @ x
+        residual: FloatArray = rhs - matrix @ x
         denominator = self._norms[transpose] * float(np.max(np.abs(x))) + float(np.max(np.abs(rhs)))
         return float(np.max(np.abs(residual))) / denominator if denominator > 0 else 0.0, residual
 
-    def solve(self, rhs, transpose: bool):
+    def solve(self, rhs: FloatArray, transpose: bool) -> FloatArray:
         x = self._once(rhs, transpose)
         if not self.scaled:
             return x
@@ -357,12 +373,13 @@ class _Blocks:
 
     __slots__ = ("lu", "piv", "kl", "n_local")
 
-    def __init__(self, lu, piv, kl: int, n_local: int):
+    def __init__(self, lu: FloatArray, piv: IntArray, kl: int, n_local: int) -> None:
         self.lu, self.piv, self.kl, self.n_local = lu, piv, kl, n_local
 
-    def solve(self, rhs, transpose: bool = False):
+    def solve(self, rhs: FloatArray, transpose: bool = False) -> FloatArray:
         """A^-1 rhs (or A^-T rhs) for rhs of shape (N m, p)."""
-        return lapack.dgbtrs(self.lu, self.kl, self.kl, rhs, self.piv, trans=1 if transpose else 0)[0]
+        solution: FloatArray = lapack.dgbtrs(self.lu, self.kl, self.kl, rhs, self.piv, trans=1 if transpose else 0)[0]
+        return solution
 
     def determinant_sign(self) -> int:
         diagonal = self.lu[2 * self.kl]
@@ -379,21 +396,22 @@ class CondensedFactorization:
     (n + k, p), and ``determinant_sign()``.
     """
 
-    def __init__(self, solver: "CondensedSolver", plan: _Plan, blocks: _Blocks, X, Call, reduced):
+    def __init__(self, solver: CondensedSolver, plan: _Plan, blocks: _Blocks, X: FloatArray, Call: FloatArray,
+                 reduced: _Reduced) -> None:
         self.solver, self.plan = solver, plan
         self._blocks, self._X, self._Call = blocks, X, Call
         self._reduced = reduced
-        self._sign = None
+        self._sign: Optional[int] = None
         self.shape = (solver.n + plan.k,) * 2
 
-    def _matrix_rhs(self, rhs, permutation):
+    def _matrix_rhs(self, rhs: ArrayLike, permutation: IntArray) -> Tuple[FloatArray, bool]:
         b = np.asarray(rhs, dtype=float)
         if b.shape[0] != self.shape[0] or b.ndim > 2:
             raise ValueError(f"rhs must have shape ({self.shape[0]},) or ({self.shape[0]}, p), got {b.shape}")
         vector = b.ndim == 1
         return b.reshape(b.shape[0], -1)[permutation], vector
 
-    def solve(self, rhs):
+    def solve(self, rhs: ArrayLike) -> FloatArray:
         """x with M x = rhs.
 
         Raises
@@ -418,7 +436,7 @@ class CondensedFactorization:
             raise SingularMatrixError("linear solve produced non-finite values")
         return x[:, 0] if vector else x
 
-    def solve_transposed(self, rhs):
+    def solve_transposed(self, rhs: ArrayLike) -> FloatArray:
         """y with M^T y = rhs.
 
         Raises
@@ -455,22 +473,28 @@ class CondensedFactorization:
 class SuperLUFactorization:
     """The same interface on SuperLU factors of the full (bordered) matrix (the fallback)."""
 
-    def __init__(self, lu, n_total: int):
+    def __init__(self, lu: Union[BorderedLU, SuperLU], n_total: int) -> None:
         self._lu = lu  # continuation.linalg.BorderedLU (k > 0) or SuperLU (k = 0)
         self.shape = (n_total, n_total)
 
-    def solve(self, rhs):
+    def solve(self, rhs: ArrayLike) -> FloatArray:
         if hasattr(self._lu, "scales"):
             return self._lu.solve(rhs)
         return superlu_solve(self._lu, rhs)
 
-    def solve_transposed(self, rhs):
+    def solve_transposed(self, rhs: ArrayLike) -> FloatArray:
         if hasattr(self._lu, "scales"):
             return self._lu.solve(rhs, transpose=True)
         return superlu_solve(self._lu, rhs, transpose=True)
 
     def determinant_sign(self) -> int:
         return self._lu.determinant_sign() if hasattr(self._lu, "scales") else lu_determinant_sign(self._lu)
+
+
+#: the reduced-system factors of a CondensedFactorization
+_Reduced = Union[_ReducedDense, _ReducedSuperLU]
+#: what CondensedSolver.factorize returns (both are linalg.TransposableFactorization)
+CondensedFactorizationLike = Union[CondensedFactorization, SuperLUFactorization]
 
 
 class CondensedSolver:
@@ -502,7 +526,8 @@ class CondensedSolver:
     ``solver(jacobian_values, border_columns, border_rows, corner)``.
     """
 
-    def __init__(self, layout, pattern, *, left_rows: int, dense_limit: int = DENSE_LIMIT, permc_spec: str = "NATURAL"):
+    def __init__(self, layout: Layout, pattern: Pattern, *, left_rows: int, dense_limit: int = DENSE_LIMIT,
+                 permc_spec: str = "NATURAL") -> None:
         self.layout = layout
         self.structure = _Structure(layout, pattern, left_rows)
         self.n = layout.size
@@ -512,11 +537,11 @@ class CondensedSolver:
         self._assemblers: Dict[int, BorderedAssembler] = {}
 
     @classmethod
-    def from_bvp(cls, bvp, **kwargs) -> "CondensedSolver":
+    def from_bvp(cls, bvp: CompiledBVP, **kwargs: Any) -> CondensedSolver:
         """Solver for the Jacobian pattern of a :class:`continuation.collocation.CompiledBVP`."""
         return cls(bvp.layout, bvp.jacobian_pattern, left_rows=bvp.rows["left"].stop, **kwargs)
 
-    def matches(self, pattern) -> bool:
+    def matches(self, pattern: Pattern) -> bool:
         """True when ``pattern`` (rows, colind) is the pattern this solver was built for."""
         rows, colind = self.structure.pattern
         return np.array_equal(rows, pattern[0]) and np.array_equal(colind, pattern[1])
@@ -527,10 +552,12 @@ class CondensedSolver:
             self._plans[k] = _Plan(self.structure, k, self.dense_limit)
         return self._plans[k]
 
-    def __call__(self, jacobian_values, border_columns=None, border_rows=None, corner=None):
+    def __call__(self, jacobian_values: ArrayLike, border_columns: Optional[ArrayLike] = None,
+                 border_rows: Optional[ArrayLike] = None, corner: Optional[ArrayLike] = None) -> CondensedFactorizationLike:
         return self.factorize(jacobian_values, border_columns, border_rows, corner)
 
-    def factorize(self, jacobian_values, border_columns=None, border_rows=None, corner=None):
+    def factorize(self, jacobian_values: ArrayLike, border_columns: Optional[ArrayLike] = None,
+                  border_rows: Optional[ArrayLike] = None, corner: Optional[ArrayLike] = None) -> CondensedFactorizationLike:
         """Factorise M = [[J, border_columns], [border_rows, corner]] (or J without borders).
 
         Parameters
@@ -555,6 +582,7 @@ class CondensedSolver:
         st, n = self.structure, self.n
         if border_columns is None:
             k = 0
+            border_rows = corner = None  # (ignored without border columns)
         else:
             border_columns = np.asarray(border_columns, dtype=float).reshape(n, -1)
             k = border_columns.shape[1]
@@ -579,6 +607,7 @@ class CondensedSolver:
         Bloc = buffer[oB:oC].reshape((n_local, r), order="F")
         Call = buffer[oC:oS].reshape(N, n_c, m)
         if k:
+            assert border_columns is not None and border_rows is not None  # (k > 0: the borders are arrays)
             Bloc.reshape(N, m, r)[:, :, r - k:] = border_columns[st.local_rows]
             Call[:, n_c - k:, :] = np.swapaxes(border_rows[:, st.q_cols], 0, 1)
         lu, piv, info = lapack.dgbtrf(band, plan.kl, plan.ku, overwrite_ab=1)
@@ -594,6 +623,7 @@ class CondensedSolver:
         if plan.dense:
             S = buffer[oS:].reshape((n_r, n_r), order="F")
             if k:
+                assert border_columns is not None and border_rows is not None and corner is not None
                 S[:n_r0, n_r0:] = border_columns[st.red_rows]
                 S[n_r0:, :n_r0] = border_rows[:, st.red_cols]
                 S[n_r0:, n_r0:] = corner
@@ -601,30 +631,35 @@ class CondensedSolver:
             flat[plan.pos1] -= correction[:, :, :n_x].ravel()
             flat[plan.pos2] -= correction[:, :n_x, n_x:].ravel()
             flat[plan.pos3] -= correction[:, n_x:, n_x:].sum(axis=0).ravel()
-            reduced = _ReducedDense(S)
+            reduced: _Reduced = _ReducedDense(S)
         else:
             parts = [values[plan.src_S]]
             if k:
+                assert border_columns is not None and border_rows is not None and corner is not None
                 parts += [border_columns[st.red_rows].ravel(), border_rows[:, st.red_cols].ravel(), corner.ravel()]
             parts += [-correction[:, :, :n_x][plan.mask1], -correction[:, :n_x, n_x:][plan.mask2],
                       -np.broadcast_to(correction[:, n_x:, n_x:].sum(axis=0), plan.mask3.shape)[plan.mask3]]
-            data = np.bincount(plan.slots, weights=np.concatenate(parts), minlength=plan.nnz)
+            # (numpy's stub types a weighted bincount as integer; it is float64)
+            data = cast(FloatArray, np.bincount(plan.slots, weights=np.concatenate(parts), minlength=plan.nnz))
             reduced = _ReducedSuperLU(plan, data, self.permc_spec)
         return CondensedFactorization(self, plan, blocks, X, Call, reduced)
 
     # ------------------------------------------------------------------ fallback
-    def _fallback(self, values, border_columns, border_rows, corner, k):
+    def _fallback(self, values: FloatArray, border_columns: Optional[FloatArray], border_rows: Optional[FloatArray],
+                  corner: Optional[FloatArray], k: int) -> SuperLUFactorization:
         """SuperLU on the full matrix (a stage block is singular or ill-conditioned)."""
         rows, colind = self.structure.pattern
         if k == 0:
             matrix = sparse.csc_matrix((values, rows, colind), shape=(self.n, self.n))
             return SuperLUFactorization(superlu_factorize(matrix, self.permc_spec), self.n)
+        assert border_columns is not None and border_rows is not None and corner is not None  # (k > 0)
         if k not in self._assemblers:
             self._assemblers[k] = BorderedAssembler(self.n, rows, colind, k)
         lu = self._assemblers[k].factorize(values, border_columns, border_rows, corner, self.permc_spec)
         return SuperLUFactorization(lu, self.n + k)
 
 
-def condensed_solver(bvp) -> Optional[CondensedSolver]:
+def condensed_solver(bvp: CompiledBVP) -> Optional[CondensedSolver]:
     """The :class:`CondensedSolver` of a compiled BVP (built once by the BVP; None: use SuperLU)."""
-    return bvp.condensed_solver
+    solver: Optional[CondensedSolver] = bvp.condensed_solver  # (typed Any by CompiledBVP)
+    return solver
