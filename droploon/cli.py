@@ -177,12 +177,9 @@ def cmd_trace(args) -> int:
 
         plot_branch(result.dataset, args.plot)
         print(f"plot written to {args.plot}")
-    incomplete = result.incomplete_ends()
-    if incomplete:
-        for name, reason in incomplete.items():
-            print(f"droploon: warning: the {name} stopped short of its requested end: {reason}", file=sys.stderr)
-        return 3
-    return 0
+    for text in result.warnings():
+        print(f"droploon: warning: {text}", file=sys.stderr)
+    return 3 if result.incomplete_ends() else 0
 
 
 def cmd_figures(args) -> int:

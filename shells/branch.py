@@ -153,6 +153,9 @@ class DroploonProblems:
             "pressure_low": ("pressure", self.pressure_stop),
             # the apex stress is ~ DeltaP_hat R near the critical stretch: stop only well below
             "apex_stress_low": ("apex_stress", 0.1 * self.pressure_stop),
+            # a membrane without bending stiffness cannot carry compression (it wrinkles): the
+            # branch ends where the smallest tension on the contour reaches zero
+            "compression_onset": ("min_tension", 0.0),
         }
         functions = CollocationFunctions(bvp.kernel, intervals, "target", monitors, events)
         # static condensation of the collocation Jacobian for every (bordered) factorisation of
@@ -291,7 +294,8 @@ class _MeshController:
             self.polish(point, "pressure", settings.pressure_stop, refine=False)
         elif point.is_special(SpecialKind.TARGET, "pressure"):
             self.polish(point, "pressure", point.monitors["pressure"])
-        elif point.is_special(SpecialKind.TARGET, "p") or point.is_special(SpecialKind.BOUND):
+        elif (point.is_special(SpecialKind.TARGET, "p") or point.is_special(SpecialKind.BOUND)
+              or point.is_special(SpecialKind.EVENT, "compression_onset")):
             self.polish(point, "area_stretch", point.p)
 
 
@@ -346,6 +350,27 @@ class Trace:
                 out[name] = f"{branch.stop_reason} ({branch.stop_message})"
         return out
 
+    #: what the end of a deflation means, by its last special point
+    DEFLATION_ENDS = {
+        "pressure_stop": "DeltaP_hat -> 0: the stress-free critical stretch (extrapolated below)",
+        "apex_stress_stop": "the apex stress -> 0 with DeltaP_hat: the critical stretch (extrapolated below)",
+        "flat_disc_bound": "the flat disc spanning the capillary",
+        "compression_onset": "the onset of compression (the skin would wrinkle): the end of the membrane model",
+    }
+
+    def warnings(self) -> list:
+        """What a reader of the results must know: short ends, compression, failed error estimates."""
+        ds, out = self.table, []
+        for name, reason in self.incomplete_ends().items():
+            out.append(f"the {name} stopped short of its requested end: {reason}")
+        errors = ds["error_estimate"]
+        bad = int(np.count_nonzero(~np.isfinite(errors)))
+        if bad:
+            out.append(f"{bad} point(s) have no finite error estimate (the refined solve failed there)")
+        if "compression_note" in ds.attrs:
+            out.append(ds.attrs["compression_note"])
+        return out
+
     def summary(self) -> str:
         ds = self.table
         head = f"{self.scene.model.name} alpha={self.scene.model.alpha:g} rho={self.scene.capillary_ratio:g}: "
@@ -357,16 +382,24 @@ class Trace:
                 head + f"{area.size} points in {self.elapsed:.2f} s, lambda_A in [{float(area.min()):.6g}, "
                 f"{float(area.max()):.6g}], max error estimate {float(np.nanmax(ds['error_estimate'])):.1e}",
             ]
-        for label, area, pressure in self.special_points:
-            lines.append(f"  {label:<28s} lambda_A = {area:.10f}  DeltaP_hat = {pressure:.10f}")
-        if "critical_area_stretch" in ds.attrs:
+        for label, area_value, pressure in self.special_points:
+            lines.append(f"  {label:<28s} lambda_A = {area_value:.10f}  DeltaP_hat = {pressure:.10f}")
+        critical = ds.attrs.get("critical_area_stretch", float("nan"))
+        if np.isfinite(critical):
             lines.append(
-                f"  critical stretch (DeltaP_hat -> 0): lambda_A,c = {ds.attrs['critical_area_stretch']:.10f} "
+                f"  critical stretch (DeltaP_hat -> 0): lambda_A,c = {critical:.10f} "
                 f"+- {ds.attrs['critical_area_stretch_error']:.1e}"
             )
+        elif "critical_note" in ds.attrs:
+            lines.append(f"  no critical stretch: {ds.attrs['critical_note']}")
         lines.append(f"  inflation: {ds.attrs['inflation_stop_reason']} ({ds.attrs['inflation_stop_message']})")
         if self.deflation is not None:
             lines.append(f"  deflation: {ds.attrs['deflation_stop_reason']} ({ds.attrs['deflation_stop_message']})")
+            labels = [str(lbl) for lbl in ds["special"]]
+            end = labels[0] if labels and ds["branch"][0] == "deflation" else ""
+            if end in self.DEFLATION_ENDS:
+                lines.append(f"  deflation reached {self.DEFLATION_ENDS[end]}")
+        lines += [f"  warning: {text}" for text in self.warnings()]
         return "\n".join(lines)
 
 
@@ -382,6 +415,7 @@ def _options(settings: BranchSettings, direction: int, flat: float) -> Continuat
         locate=LocateSettings(step_tol=1e-9),
         fold_monitors=("pressure", "volume_stretch"),
         p_targets=targets,
+        stop_events=STOP_EVENTS[direction],
         adapt_every=settings.adapt_every,
         permc_spec="NATURAL",
     )
@@ -390,10 +424,14 @@ def _options(settings: BranchSettings, direction: int, flat: float) -> Continuat
     pressure_targets = [v for v in (1e-2, 1e-3, 1e-4, 1e-5) if v > 3 * settings.pressure_stop]
     return ContinuationOptions(
         p_min=flat * (1.0 + 1e-9),
-        stop_events={"pressure_low", "apex_stress_low"},
         monitor_targets={"pressure": pressure_targets},
         **common,
     )
+
+
+#: events that end a branch: compression in both directions, low pressure on deflation
+STOP_EVENTS = {+1: frozenset({"compression_onset"}),
+               -1: frozenset({"pressure_low", "apex_stress_low", "compression_onset"})}
 
 
 def trace(

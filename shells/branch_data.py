@@ -28,6 +28,7 @@ SPECIAL_NAMES = {
     (SpecialKind.FOLD, "p"): "area_fold",
     (SpecialKind.EVENT, "pressure_low"): "pressure_stop",
     (SpecialKind.EVENT, "apex_stress_low"): "apex_stress_stop",
+    (SpecialKind.EVENT, "compression_onset"): "compression_onset",
     (SpecialKind.BOUND, "p_max"): "stretch_max",
     (SpecialKind.BOUND, "p_min"): "flat_disc_bound",
     (SpecialKind.BRANCH_POINT, "branch_point"): "branch_point",
@@ -155,7 +156,9 @@ def branch_dataset(scene, settings, problems, branches: dict) -> Table:
             f"lambda_A in [{float(area[compressed].min()):.8g}, {float(area[compressed].max()):.8g}]): solutions of the "
             f"membrane shape equations that persist under mesh refinement; a real skin would wrinkle there")
     for name, br in branches.items():
-        ds.attrs[f"{name}_stop_reason"] = str(br.stop_reason)
+        compression = bool(br.points) and br.points[-1].is_special(SpecialKind.EVENT, "compression_onset")
+        # a branch that ends at the onset of compression ends where the membrane model does
+        ds.attrs[f"{name}_stop_reason"] = "compression" if compression else str(br.stop_reason)
         ds.attrs[f"{name}_stop_message"] = br.stop_message
         ds.attrs[f"{name}_steps"] = len(br.points)
     _add_critical(ds, branches, derivs, ordered)
@@ -167,6 +170,14 @@ def _add_critical(ds, branches, derivs, ordered):
     if "deflation" not in branches:
         return
     defl = branches["deflation"]
+    if defl.points and defl.points[-1].is_special(SpecialKind.EVENT, "compression_onset"):
+        ds.attrs["critical_area_stretch"] = float("nan")
+        ds.attrs["critical_area_stretch_error"] = float("nan")
+        ds.attrs["critical_note"] = (
+            f"deflation ended at the onset of compression (lambda_A = {defl.points[-1].p:.10g}, DeltaP_hat = "
+            f"{defl.points[-1].monitors['pressure']:.3g}) before DeltaP_hat -> 0: below it the skin would wrinkle, "
+            "which the axisymmetric membrane model does not describe; no critical stretch is reported")
+        return
     reached = str(defl.stop_reason) == "event" and defl.points and defl.points[-1].is_special(SpecialKind.EVENT, "pressure_low")
     picks = [i for i, (name, _, pt) in enumerate(ordered)
              if name == "deflation" and (pt.is_special(SpecialKind.TARGET, "pressure") or pt.is_special(SpecialKind.EVENT, "pressure_low"))]

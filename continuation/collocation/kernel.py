@@ -88,8 +88,9 @@ class Kernel:
         self.int_pattern = jac_int.sparsity()
         self.interval = ca.Function(
             "interval_kernel", [block, x_next, t0, h, g, params],
-            [res, ca.densify(jac_res), ints, ca.densify(jac_int), ext,
-             ca.densify(ca.jacobian(res, params)), ca.densify(ca.jacobian(ints, params))])
+            [res, jac_res, ints, ca.densify(jac_int), ext,  # jac_res: its structural nonzeros only
+             ca.densify(ca.jacobian(res, params)), ca.densify(ca.jacobian(ints, params)),
+             ca.densify(ca.jacobian(ext, unknowns))])  # extrema: the derivative of the active point
         # second derivatives: grad_z (grad(omega^T res + mu^T ints) . v) over z = (block, x_next, g, params)
         omega, mu = ca.SX.sym("omega", self.R), ca.SX.sym("mu", self.K)
         z = ca.vertcat(unknowns, params)
@@ -236,7 +237,8 @@ class BlockEvaluator:
         a_p[:] = params
         self.mapped()
         res, jres, ints, jints, ext = self.mapped.outputs[:5]
-        jres = jres.reshape(N, k.C, k.R)  # interval-major, column-major (C, R) per interval
+        # the nonzeros of each interval's residual Jacobian, in the CSC order of its pattern
+        jres = jres.reshape(N, -1)
         F = np.empty(n)
         F[self.top:self.top + N * k.R] = res
         I = ints.reshape(N, k.K).sum(axis=0)
@@ -265,8 +267,7 @@ class BlockEvaluator:
             dIdw[:, :N * B] = jints[:, :B, :].reshape(N * B, k.K).T
             dIdw[:, self.g_cols] += jints[:, B:, :].sum(axis=0).T
             dense += jrows[:, 2 * n_x + n_g:] @ dIdw
-        r_rows, r_cols = self._res_select
-        values = np.concatenate([jres[:, r_cols, r_rows].ravel(), dense[self._dense_select]])
+        values = np.concatenate([jres.ravel(), dense[self._dense_select]])
         J = self._template.copy()
         J.data[:] = values[self._order]
         return F, J

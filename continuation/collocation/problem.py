@@ -46,8 +46,10 @@ class CollocationFunctions:
         The model parameter that is the continuation parameter p.
     monitors : mapping name -> observable name
         Monitors: observables of the model.
-    events : mapping name -> (observable name, offset)
-        Events g = observable - offset.
+    events : mapping name -> (observable or extremum name, offset)
+        Events g = observable - offset.  An event on an extremum (the smallest tension over the
+        collocation points, say) is piecewise smooth: its gradient is that of the active point,
+        which Newton location handles where the active point does not switch at the root.
     """
 
     def __init__(self, kern: Kernel, intervals: int, parameter: str, monitors: Mapping[str, str],
@@ -62,11 +64,19 @@ class CollocationFunctions:
         self.n_theta = self.theta_layout.size
         self.jacobian_pattern = ev.pattern
         observables = tuple(model.observables)
+        extrema = tuple(model.extrema)
         self.monitor_names = tuple(monitors)
         self.event_names = tuple(events or {})
-        # scalar j = observable[index_j] - offset_j (monitors: offset 0)
-        self._scalar_obs = np.array([observables.index(o) for o in monitors.values()]
-                                    + [observables.index(o) for o, _ in (events or {}).values()], dtype=int)
+        # scalar j = quantity[index_j] - offset_j over quantities (observables..., extrema...)
+        def index(name: str) -> int:
+            if name in observables:
+                return observables.index(name)
+            if name in extrema:
+                return len(observables) + extrema.index(name)
+            raise ValueError(f"{model.name}: no observable or extremum named {name!r}")
+
+        self._scalar_obs = np.array([index(o) for o in monitors.values()]
+                                    + [index(o) for o, _ in (events or {}).values()], dtype=int)
         self._scalar_offsets = np.array([0.0] * len(monitors) + [float(c) for _, c in (events or {}).values()])
         self._monitor_obs = {name: observables.index(o) for name, o in monitors.items()}
         self.hvp = _Buffers(k.interval_hvp.map("mapped_hvp", "serial", N, [4, 5, 7], []))
@@ -125,6 +135,16 @@ class CollocationFunctions:
         grad[:, ev.g_cols] += obs_local[:, 2 * n_x:2 * n_x + n_g]
         grad[:, :n] += obs_local[:, 2 * n_x + n_g:] @ dIdw
         grad[:, n] = obs_p + obs_local[:, 2 * n_x + n_g:] @ dIdp
+        # extrema (piecewise smooth): the active interval's value and derivative
+        if k.E:
+            ext = outs[4].reshape(N, k.E)
+            jext = outs[7].reshape(N, k.C, k.E)
+            ext_values, ext_grad = np.empty(k.E), np.zeros((k.E, n + 1))
+            for q, (op, _) in enumerate(k.model.extrema.values()):
+                i = int(np.argmax(ext[:, q]) if op == "max" else np.argmin(ext[:, q]))
+                ext_values[q] = ext[i, q]
+                np.add.at(ext_grad[q], ev._interval_cols[i], jext[i, :, q])
+            obs, grad = np.concatenate([obs, ext_values]), np.vstack([grad, ext_grad])
         pt.obs, pt.obs_grad = obs, grad
         self._last = pt
         return pt
@@ -147,7 +167,7 @@ class CollocationFunctions:
         pt = self._evaluate(u, p, theta)
         names = self.kernel.model.outputs
         diag = self.evaluator.ends.outputs[4]
-        return dict(zip(names, [float(v) for v in np.concatenate([pt.obs, diag])]))
+        return dict(zip(names, [float(v) for v in np.concatenate([pt.obs[:self.kernel.n_obs], diag])]))
 
     # ------------------------------------------------------------------ second derivatives
     def _hessian_vector(self, pt: _Point, v: np.ndarray, w_rows_interval: np.ndarray, w_dense: np.ndarray,
@@ -214,6 +234,6 @@ class CollocationFunctions:
         """Hessian of monitor ``key`` with respect to x = (u, p) times v."""
         pt = self._evaluate(u, p, theta)
         w_obs = np.zeros(self.kernel.n_obs)
-        w_obs[self._monitor_obs[key]] = 1.0
+        w_obs[self._monitor_obs[key]] = 1.0  # monitors are observables (smooth)
         n_dense = len(self.evaluator.dense_rows)
         return self._hessian_vector(pt, v, np.zeros(self.N * self.kernel.R), np.zeros(n_dense), w_obs)
