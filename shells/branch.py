@@ -157,7 +157,7 @@ class DroploonProblems:
             # branch ends where the smallest tension on the contour reaches zero
             "compression_onset": ("min_tension", 0.0),
         }
-        functions = CollocationFunctions(bvp.kernel, intervals, "target", monitors, events)
+        functions = CollocationFunctions(bvp.kernel, intervals, "target", monitors, events, evaluator=bvp.block_evaluator)
         # static condensation of the collocation Jacobian for every (bordered) factorisation of
         # the engine: u is the BVP unknown vector, so J_u is the BVP Jacobian (same pattern)
         return ExternalProblem(functions, name=f"droploon N={intervals}", linear_solver=bvp.condensed_solver)
@@ -483,7 +483,12 @@ def trace(
 
 
 def _single_blas_thread():
-    """One BLAS thread while tracing: the factorised systems are small, threads only compete."""
+    """One BLAS thread while tracing: the factorised systems are small, threads only compete.
+
+    SciPy carries its own BLAS, loaded with scipy.linalg: it must be loaded before the limit is
+    set, or the limit does not reach it.
+    """
+    import scipy.linalg.lapack  # noqa: F401
     from threadpoolctl import threadpool_limits
 
     return threadpool_limits(limits=1, user_api="blas")

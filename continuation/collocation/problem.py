@@ -53,9 +53,12 @@ class CollocationFunctions:
     """
 
     def __init__(self, kern: Kernel, intervals: int, parameter: str, monitors: Mapping[str, str],
-                 events: Optional[Mapping[str, Tuple[str, float]]] = None):
+                 events: Optional[Mapping[str, Tuple[str, float]]] = None,
+                 evaluator: Optional[BlockEvaluator] = None):
         self.kernel = k = kern
-        self.evaluator = ev = BlockEvaluator(kern, intervals)
+        # an evaluator may be shared (e.g. with the compiled BVP): every use reads its buffers
+        # right after its own evaluation
+        self.evaluator = ev = evaluator if evaluator is not None else BlockEvaluator(kern, intervals)
         model = k.model
         self.N = N = int(intervals)
         self.n = ev.n
@@ -117,7 +120,7 @@ class CollocationFunctions:
         pt.E = ev.ends.inputs[5].copy()
         e_out = ev.ends.outputs
         n_rows = len(e_out[0])
-        rows_local = e_out[1].reshape(-1, n_rows).T
+        rows_local = e_out[1].reshape(-1, n_rows).T.copy()
         rows_p = e_out[5].reshape(-1, n_rows).T[:, kp]
         obs = e_out[2].copy()
         obs_local = e_out[3].reshape(-1, k.n_obs).T if k.n_obs else np.zeros((0, 2 * n_x + n_g + K))
