@@ -22,7 +22,7 @@ import numpy as np
 from ._typing import ArrayLike, FloatArray
 from .errors import InvalidInputError
 from .linalg import LinearSolver
-from .problem import RESERVED_NAMES, Linearization, Problem
+from .problem import RESERVED_NAMES, LazyLinearization, Linearization, Problem
 
 __all__ = ["ExternalProblem"]
 
@@ -76,8 +76,15 @@ class ExternalProblem(Problem):
         return np.asarray(self.functions.residual(np.asarray(u, dtype=float), float(p), checked), dtype=float).copy()
 
     def linearize(self, u: FloatArray, p: float, theta: FloatArray) -> Linearization:
-        F, J, F_p = self.functions.linearize(u, float(p), theta)
-        return Linearization(F.copy(), J.copy(), F_p.copy())
+        """F now, J_u and F_p when first used (a chord iteration needs F only)."""
+        u_at, p_at, theta_at = u.copy(), float(p), theta.copy()
+        F = np.asarray(self.functions.residual(u_at, p_at, theta_at), dtype=float).copy()
+
+        def load() -> Tuple[FloatArray, FloatArray, FloatArray]:
+            _, J, F_p = self.functions.linearize(u_at, p_at, theta_at)
+            return F, J.copy(), F_p.copy()
+
+        return LazyLinearization(F, load)
 
     def scalar_values_and_gradients(self, u: FloatArray, p: float, theta: FloatArray) -> Tuple[FloatArray, FloatArray]:
         values, gradients = self.functions.scalars(u, float(p), theta)

@@ -115,6 +115,44 @@ class Linearization:
                     and np.all(np.isfinite(self.parameter_derivative)))
 
 
+class LazyLinearization(Linearization):
+    """A :class:`Linearization` whose derivatives are evaluated on first access.
+
+    A chord iteration of the corrector reuses its factorisation and needs only F: problems whose
+    residual is much cheaper than their Jacobian (:class:`continuation.ExternalProblem`) hand
+    out this, and the Jacobian is computed only if the corrector refactorises or the tangent
+    needs it.  ``load()`` returns (F, J_u nonzeros, F_p); F from it replaces nothing (the
+    residual given is the same value).
+    """
+
+    def __init__(self, residual: FloatArray, load: Callable[[], Tuple[FloatArray, FloatArray, FloatArray]]):
+        self.residual = residual
+        self._load = load
+        self._derivatives: Optional[Tuple[FloatArray, FloatArray]] = None
+
+    def _loaded(self) -> Tuple[FloatArray, FloatArray]:
+        if self._derivatives is None:
+            _, jacobian_values, parameter_derivative = self._load()
+            self._derivatives = (jacobian_values, parameter_derivative)
+        return self._derivatives
+
+    @property  # type: ignore[override]
+    def jacobian_values(self) -> FloatArray:
+        return self._loaded()[0]
+
+    @property  # type: ignore[override]
+    def parameter_derivative(self) -> FloatArray:
+        return self._loaded()[1]
+
+    def is_finite(self) -> bool:
+        """True when the residual and the derivatives evaluated so far are all finite."""
+        if not np.all(np.isfinite(self.residual)):
+            return False
+        if self._derivatives is None:
+            return True
+        return bool(np.all(np.isfinite(self._derivatives[0])) and np.all(np.isfinite(self._derivatives[1])))
+
+
 def _check_function(name: str, function: ca.Function, n: int, n_theta: Optional[int],
                     scalar: bool) -> None:
     if function.n_in() not in (2, 3):

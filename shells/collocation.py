@@ -72,6 +72,14 @@ class Discretised:
         """Observables and diagnostics of the model by name (see :mod:`shells.model`)."""
         return self.bvp.output_values(w, theta)
 
+    def residual_and_outputs(self, w: np.ndarray, theta: np.ndarray):
+        """F and the outputs by name in one evaluation without derivatives."""
+        if self.bvp.backend != "kernel":
+            return self.evaluate(w, theta)[0], self.outputs(w, theta)
+        F, observables, diagnostics = self.bvp.block_evaluator.values(w, theta)
+        values = np.concatenate([observables, diagnostics])
+        return F, dict(zip(self.bvp.output_names, (float(v) for v in values)))
+
     def with_nodes(self, nodes) -> "Discretised":
         """The same scene on another mesh (any number of intervals)."""
         nodes = np.asarray(nodes, dtype=float)

@@ -424,9 +424,9 @@ def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: fl
     fine_outputs, slopes = None, None
     if not isinstance(lu, Exception):
         w1 = w0 + lu.solve(-f0)
-        f1, _ = fine.evaluate(w1, theta_fine)
+        f1, w1_outputs = fine.residual_and_outputs(w1, theta_fine)  # no Jacobian needed here
         if np.all(np.isfinite(f1)) and np.max(np.abs(f1)) <= max(1e-2 * np.max(np.abs(f0)), 1e-9):
-            fine_outputs = fine.outputs(w1, theta_fine)
+            fine_outputs = w1_outputs
             slopes = _sensitivity(fine, w0, theta_fine, lu, pressure_only=True)
     if fine_outputs is None:
         fine_sol = solve_discretised(fine, "area_stretch", area_stretch, w0, tol=1e-12, max_iter=20)

@@ -86,6 +86,8 @@ class Kernel:
         jac_int = ca.jacobian(ints, ca.vertcat(block, g))
         self.res_pattern = jac_res.sparsity()
         self.int_pattern = jac_int.sparsity()
+        # values only (residual rows, integrals, extrema): what a residual evaluation needs
+        self.interval_values = ca.Function("interval_values", [block, x_next, t0, h, g, params], [res, ints, ext])
         self.interval = ca.Function(
             "interval_kernel", [block, x_next, t0, h, g, params],
             [res, jac_res, ints, ca.densify(jac_int), ext,  # jac_res: its structural nonzeros only
@@ -120,6 +122,7 @@ class Kernel:
         self.n_obs = obs.numel()
         #: the ends' local variables y = (x_left, x_right, g) and the integrals I
         local = ca.vertcat(xl, xr, g, I_sym)
+        self.ends_values = ca.Function("ends_values", [xl, xr, g, params, I_sym, E_sym], [rows, obs, diag])
         self.ends = ca.Function(
             "ends_kernel", [xl, xr, g, params, I_sym, E_sym],
             [rows, ca.densify(ca.jacobian(rows, local)), obs, ca.densify(ca.jacobian(obs, local)), diag,
@@ -160,6 +163,9 @@ class BlockEvaluator:
         # the globals and parameters are shared by all intervals (not repeated)
         self.mapped = _Buffers(k.interval.map("mapped_interval", "serial", N, [4, 5], []))
         self.ends = _Buffers(k.ends)
+        # residual-only evaluation (chord iterations, checks, outputs): no Jacobian work
+        self.mapped_values = _Buffers(k.interval_values.map("mapped_values", "serial", N, [4, 5], []))
+        self.ends_values = _Buffers(k.ends_values)
         n_x, B, n_g = k.n_x, k.B, k.n_g
         self.n = n = N * B + n_x + n_g
         self.top = k.n_left
@@ -275,10 +281,48 @@ class BlockEvaluator:
     def _observables(self, w: np.ndarray, theta: np.ndarray) -> None:
         self(w, theta)  # the mapped interval kernel and the ends kernel at (w, theta)
 
+    def values(self, w: np.ndarray, theta: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """F (n,), the observables and the diagnostics at (w, theta), without any derivative."""
+        k, N, n = self.kernel, self.N, self.n
+        n_x, B, n_g = k.n_x, k.B, k.n_g
+        w = np.asarray(w, dtype=float)
+        nodes, params = theta[:N + 1], theta[N + 1:]
+        blocks = w[:N * B].reshape(N, B)
+        x_end, g = w[N * B:N * B + n_x], w[n - n_g:]
+        a_block, a_next, a_t0, a_h, a_g, a_p = self.mapped_values.inputs
+        a_block[:] = w[:N * B]
+        nxt = a_next.reshape(N, n_x)
+        nxt[:-1] = blocks[1:, :n_x]
+        nxt[-1] = x_end
+        a_t0[:] = nodes[:N]
+        a_h[:] = nodes[1:] - nodes[:N]
+        a_g[:] = g
+        a_p[:] = params
+        self.mapped_values()
+        res, ints, ext = self.mapped_values.outputs
+        F = np.empty(n)
+        F[self.top:self.top + N * k.R] = res
+        e = self.ends_values.inputs
+        e[0][:] = blocks[0, :n_x]
+        e[1][:] = x_end
+        e[2][:] = g
+        e[3][:] = params
+        e[4][:] = ints.reshape(N, k.K).sum(axis=0)
+        ext = ext.reshape(N, k.E)
+        e[5][:] = [ext[:, q].max() if op == "max" else ext[:, q].min() for q, (op, _) in enumerate(k.model.extrema.values())]
+        self.ends_values()
+        rows, obs, diag = self.ends_values.outputs
+        F[self.dense_rows] = rows
+        return F, obs.copy(), diag.copy()
+
+    def residual(self, w: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """F (n,) at (w, theta), without the Jacobian."""
+        return self.values(w, theta)[0]
+
     def outputs(self, w: np.ndarray, theta: np.ndarray) -> np.ndarray:
         """The observables then the diagnostics at (w, theta)."""
-        self._observables(w, theta)
-        return np.concatenate([self.ends.outputs[2], self.ends.outputs[4]])
+        _, obs, diag = self.values(w, theta)
+        return np.concatenate([obs, diag])
 
     def observable_gradients(self, w: np.ndarray, theta: np.ndarray) -> np.ndarray:
         """d(observables)/dw, shape (n_obs, n): through the end states, the globals and the integrals."""

@@ -158,7 +158,12 @@ class CollocationFunctions:
         return pt.F, pt.J.data, pt.F_p
 
     def residual(self, u: np.ndarray, p: float, theta: np.ndarray) -> np.ndarray:
-        return self._evaluate(u, p, theta).F
+        """F only (no derivative work), unless the point was evaluated in full already."""
+        key = (float(p), u.tobytes(), theta.tobytes())
+        if self._last is not None and self._last.key == key:
+            return self._last.F
+        nodes, params = self.parameters(p, theta)
+        return self.evaluator.residual(u, np.concatenate([nodes, params]))
 
     def scalars(self, u: np.ndarray, p: float, theta: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         """Values and gradients (k, n + 1) of the monitors then the events."""
