@@ -30,18 +30,20 @@ when a discretisation is compiled.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, Dict, Mapping, Optional, Sequence, Tuple
+from typing import Callable, Dict, Mapping, Optional, Sequence, Tuple, Union
+
+from .._typing import Expression
 
 __all__ = ["BVPModel", "StageView", "EndView", "Reference"]
 
 #: x_ref(s) and dx_ref/ds for the states that have a reference (rows: states, columns: points)
-Reference = Mapping[str, Tuple[Any, Any]]
+Reference = Mapping[str, Tuple[Expression, Expression]]
 
 
 class _Named:
     """Name -> row lookup shared by the views."""
 
-    def __init__(self, names: Sequence[str], kind: str):
+    def __init__(self, names: Sequence[str], kind: str) -> None:
         self.names = tuple(names)
         self.kind = kind
         self.index = {name: i for i, name in enumerate(self.names)}
@@ -64,22 +66,22 @@ class StageView:
     """
 
     model: "BVPModel"
-    s: Any
-    x: Any  # (n_x, d), full states (deviation + reference)
-    y: Any  # (n_y, d)
-    g: Any  # (n_g,)
-    p: Any  # (n_p,)
+    s: Expression
+    x: Expression  # (n_x, d), full states (deviation + reference)
+    y: Expression  # (n_y, d)
+    g: Expression  # (n_g,)
+    p: Expression  # (n_p,)
 
-    def state(self, name: str) -> Any:
+    def state(self, name: str) -> Expression:
         return self.x[self.model.state_index(name), :]
 
-    def algebraic(self, name: str) -> Any:
+    def algebraic(self, name: str) -> Expression:
         return self.y[self.model.algebraic_index(name), :]
 
-    def glob(self, name: str) -> Any:
+    def glob(self, name: str) -> Expression:
         return self.g[self.model.global_index(name)]
 
-    def param(self, name: str) -> Any:
+    def param(self, name: str) -> Expression:
         return self.p[self.model.parameter_index(name)]
 
     def has(self, name: str) -> bool:
@@ -93,37 +95,44 @@ class EndView:
     """End values, globals, parameters and (for equations/observables) integrals and extrema."""
 
     model: "BVPModel"
-    left: Any  # (n_x,) full states at s = 0
-    right: Any  # (n_x,) full states at s = length
-    left_deviation: Any  # (n_x,) the unknowns at s = 0 (deviations from the reference)
-    right_deviation: Any
-    g: Any
-    p: Any
-    integrals: Dict[str, Any] = field(default_factory=dict)
-    extrema: Dict[str, Any] = field(default_factory=dict)
+    left: Expression  # (n_x,) full states at s = 0
+    right: Expression  # (n_x,) full states at s = length
+    left_deviation: Expression  # (n_x,) the unknowns at s = 0 (deviations from the reference)
+    right_deviation: Expression
+    g: Expression
+    p: Expression
+    integrals: Dict[str, Expression] = field(default_factory=dict)
+    extrema: Dict[str, Expression] = field(default_factory=dict)
 
-    def glob(self, name: str) -> Any:
+    def glob(self, name: str) -> Expression:
         return self.g[self.model.global_index(name)]
 
-    def param(self, name: str) -> Any:
+    def param(self, name: str) -> Expression:
         return self.p[self.model.parameter_index(name)]
 
-    def at_left(self, name: str, deviation: bool = False) -> Any:
+    def at_left(self, name: str, deviation: bool = False) -> Expression:
         i = self.model.state_index(name)
         return (self.left_deviation if deviation else self.left)[i]
 
-    def at_right(self, name: str, deviation: bool = False) -> Any:
+    def at_right(self, name: str, deviation: bool = False) -> Expression:
         i = self.model.state_index(name)
         return (self.right_deviation if deviation else self.right)[i]
 
-    def integral(self, name: str) -> Any:
+    def integral(self, name: str) -> Expression:
         return self.integrals[name]
 
-    def extremum(self, name: str) -> Any:
+    def extremum(self, name: str) -> Expression:
         return self.extrema[name]
 
 
-Conditions = Callable[[EndView], Sequence[Any]]
+#: an expression at the collocation points of one interval (a CasADi row), from its view
+StageFunction = Callable[[StageView], Expression]
+#: a scalar expression of the end values, globals, parameters, integrals and extrema
+EndFunction = Callable[[EndView], Expression]
+#: boundary conditions or equations: a list of expressions
+Conditions = Callable[[EndView], Sequence[Expression]]
+#: an integrand, or (constant factors multiplying the quadrature weights, integrand)
+Integral = Union[StageFunction, Tuple[Tuple[float, ...], StageFunction]]
 
 
 @dataclass(frozen=True, eq=False)
@@ -163,17 +172,19 @@ class BVPModel:
     algebraic: Tuple[str, ...]
     globals: Tuple[str, ...]
     parameters: Tuple[str, ...]
-    length: Callable[[Any], Any]
-    dynamics: Callable[[StageView], Tuple[Mapping[str, Any], Sequence[Any]]]
+    length: Callable[[Expression], Expression]
+    dynamics: Callable[[StageView], Tuple[Mapping[str, Expression], Sequence[Expression]]]
     left: Conditions
     right: Conditions
     equations: Conditions
-    integrals: Mapping[str, Any] = field(default_factory=dict)
-    extrema: Mapping[str, Tuple[str, Callable[[StageView], Any]]] = field(default_factory=dict)
-    observables: Mapping[str, Callable[[EndView], Any]] = field(default_factory=dict)
-    diagnostics: Mapping[str, Callable[[EndView], Any]] = field(default_factory=dict)
-    reference: Optional[Callable[[Any, Any], Reference]] = None
+    integrals: Mapping[str, Integral] = field(default_factory=dict)
+    extrema: Mapping[str, Tuple[str, StageFunction]] = field(default_factory=dict)
+    observables: Mapping[str, EndFunction] = field(default_factory=dict)
+    diagnostics: Mapping[str, EndFunction] = field(default_factory=dict)
+    reference: Optional[Callable[[Expression, Expression], Reference]] = None
     description: Mapping[str, str] = field(default_factory=dict)
+    #: name -> index lookups by kind (built by __post_init__; not an argument)
+    _lookup: Dict[str, _Named] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         for kind in ("states", "algebraic", "globals", "parameters"):
@@ -195,16 +206,16 @@ class BVPModel:
 
     # ------------------------------------------------------------------ lookups
     def state_index(self, name: str) -> int:
-        return self._lookup["state"](name)  # type: ignore[attr-defined,no-any-return]
+        return self._lookup["state"](name)
 
     def algebraic_index(self, name: str) -> int:
-        return self._lookup["algebraic"](name)  # type: ignore[attr-defined,no-any-return]
+        return self._lookup["algebraic"](name)
 
     def global_index(self, name: str) -> int:
-        return self._lookup["global"](name)  # type: ignore[attr-defined,no-any-return]
+        return self._lookup["global"](name)
 
     def parameter_index(self, name: str) -> int:
-        return self._lookup["parameter"](name)  # type: ignore[attr-defined,no-any-return]
+        return self._lookup["parameter"](name)
 
     @property
     def outputs(self) -> Tuple[str, ...]:
