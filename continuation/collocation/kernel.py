@@ -19,12 +19,14 @@ the same F and J as the expanded graph up to rounding.
 from __future__ import annotations
 
 from functools import lru_cache
-from typing import TYPE_CHECKING, Any, Tuple
+from typing import TYPE_CHECKING, Hashable, List, Optional, Tuple
 
 import casadi as ca
 import numpy as np
+import numpy.typing as npt
 
 from .._lazy import lazy_module
+from .._typing import ArrayLike, FloatArray, IntArray
 from .model import BVPModel, EndView
 from .scheme import scheme as get_scheme
 
@@ -43,15 +45,17 @@ class _Buffers:
     arrays of ``nnz`` entries in that order.  Not re-entrant.
     """
 
-    def __init__(self, function: ca.Function):
+    def __init__(self, function: ca.Function) -> None:
         self.function = function
-        self.inputs = [np.zeros(function.nnz_in(i)) for i in range(function.n_in())]
-        self.outputs = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
+        self.inputs: List[FloatArray] = [np.zeros(function.nnz_in(i)) for i in range(function.n_in())]
+        self.outputs: List[FloatArray] = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
         self._buffer, self._trigger = function.buffer()
+        # third-party stubs: casadi's declares a ``size`` argument that its SWIG wrapper rejects
+        # (call-arg), numpy's gives ndarray ``__buffer__`` only for Python >= 3.12 (arg-type)
         for i, array in enumerate(self.inputs):
-            self._buffer.set_arg(i, memoryview(array))
+            self._buffer.set_arg(i, memoryview(array))  # type: ignore[call-arg, arg-type]
         for i, array in enumerate(self.outputs):
-            self._buffer.set_res(i, memoryview(array))
+            self._buffer.set_res(i, memoryview(array))  # type: ignore[call-arg, arg-type]
 
     def __call__(self) -> None:
         self._trigger()
@@ -60,7 +64,7 @@ class _Buffers:
 class Kernel:
     """The per-(model, degree, scheme) CasADi functions (see the module docstring)."""
 
-    def __init__(self, model: BVPModel, degree: int, kind: str):
+    def __init__(self, model: BVPModel, degree: int, kind: str) -> None:
         from .compiled import Layout, interval_function, reference_rows
 
         self.model = model
@@ -136,11 +140,11 @@ class Kernel:
 
 
 @lru_cache(maxsize=None)
-def _kernel(key: Any, model: BVPModel, degree: int, kind: str) -> Kernel:
+def _kernel(key: Hashable, model: BVPModel, degree: int, kind: str) -> Kernel:
     return Kernel(model, degree, kind)
 
 
-def kernel(model: BVPModel, degree: int, kind: str, key: Any = None) -> Kernel:
+def kernel(model: BVPModel, degree: int, kind: str, key: Optional[Hashable] = None) -> Kernel:
     """The cached :class:`Kernel` (``key`` identifies the model structure, default the model)."""
     return _kernel(model if key is None else key, model, int(degree), kind)
 
@@ -153,7 +157,7 @@ class BlockEvaluator:
     fixed pattern :attr:`pattern`.
     """
 
-    def __init__(self, kern: Kernel, intervals: int):
+    def __init__(self, kern: Kernel, intervals: int) -> None:
         self.kernel = k = kern
         self.N = N = int(intervals)
         # the globals and parameters are shared by all intervals (not repeated)
@@ -187,7 +191,7 @@ class BlockEvaluator:
         order = np.lexsort((all_rows, all_cols))  # CSC: by column, then row
         self._order = order
         self._dense_select = (d_rows, d_cols)
-        self.pattern = (all_rows[order].astype(np.int32),
+        self.pattern: Tuple[IntArray, IntArray] = (all_rows[order].astype(np.int32),
                         np.searchsorted(all_cols[order], np.arange(n + 1)).astype(np.int32))
         self._template = sps.csc_matrix((np.zeros(len(order)), self.pattern[0], self.pattern[1]), shape=(n, n))
         self._interval_cols = interval_cols
@@ -195,7 +199,7 @@ class BlockEvaluator:
         # quadrature gradients: columns [block, g] of every interval
         self._int_cols = np.concatenate([block_cols, np.broadcast_to(self.g_cols, (N, n_g))], axis=1)
 
-    def _dense_pattern(self, n_dense: int) -> np.ndarray:
+    def _dense_pattern(self, n_dense: int) -> npt.NDArray[np.bool_]:
         """Structural pattern (n_dense, n) of the boundary and equation rows (chain rule through I)."""
         k, N, n = self.kernel, self.N, self.n
         rp = np.array(ca.DM(k.rows_pattern, 1).full(), dtype=bool)  # (n_dense, 2 n_x + n_g + K)
@@ -215,7 +219,7 @@ class BlockEvaluator:
             out |= (uses.astype(int) @ reach.astype(int)) > 0
         return out
 
-    def __call__(self, w: np.ndarray, theta: np.ndarray) -> Tuple[np.ndarray, sps.csc_matrix]:
+    def __call__(self, w: ArrayLike, theta: FloatArray) -> Tuple[FloatArray, sps.csc_matrix]:
         k, N, n = self.kernel, self.N, self.n
         n_x, B, n_g = k.n_x, k.B, k.n_g
         w = np.asarray(w, dtype=float)
@@ -271,15 +275,15 @@ class BlockEvaluator:
         J.data[:] = values[self._order]
         return F, J
 
-    def _observables(self, w: np.ndarray, theta: np.ndarray) -> None:
+    def _observables(self, w: ArrayLike, theta: FloatArray) -> None:
         self(w, theta)  # the mapped interval kernel and the ends kernel at (w, theta)
 
-    def outputs(self, w: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    def outputs(self, w: ArrayLike, theta: FloatArray) -> FloatArray:
         """The observables then the diagnostics at (w, theta)."""
         self._observables(w, theta)
         return np.concatenate([self.ends.outputs[2], self.ends.outputs[4]])
 
-    def observable_gradients(self, w: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    def observable_gradients(self, w: ArrayLike, theta: FloatArray) -> FloatArray:
         """d(observables)/dw, shape (n_obs, n): through the end states, the globals and the integrals."""
         self._observables(w, theta)
         k, N, n = self.kernel, self.N, self.n

@@ -18,12 +18,16 @@ where G is weighted by the dense-row weights, mu = dG/dI, v_I = J_I v and J_I = 
 """
 from __future__ import annotations
 
-from typing import Dict, Mapping, Optional, Tuple
+from typing import TYPE_CHECKING, Dict, Mapping, Optional, Tuple
 
 import numpy as np
 
+from .._typing import FloatArray
 from .compiled import ParameterLayout
 from .kernel import BlockEvaluator, Kernel, _Buffers
+
+if TYPE_CHECKING:
+    import scipy.sparse as sps
 
 __all__ = ["CollocationFunctions"]
 
@@ -31,8 +35,26 @@ __all__ = ["CollocationFunctions"]
 class _Point:
     """Everything evaluated at one (u, p, theta), reused by linearize and the scalar gradients."""
 
-    __slots__ = ("key", "F", "J", "F_p", "dIdw", "dIdp", "obs", "obs_grad", "obs_dp", "rows_local", "I", "E",
+    __slots__ = ("key", "F", "J", "F_p", "dIdw", "dIdp", "obs", "obs_grad", "rows_local", "I", "E",
                  "params", "blocks", "x_end", "g", "nodes")
+
+    #: (p, u bytes, theta bytes): the point these values belong to
+    key: Tuple[float, bytes, bytes]
+    F: FloatArray  # (n,)
+    J: sps.csc_matrix  # J_u (n, n), the pattern of BlockEvaluator.pattern
+    F_p: FloatArray  # (n,)
+    dIdw: FloatArray  # (K, n): the integrals' gradient with respect to u
+    dIdp: FloatArray  # (K,): ... and to p
+    obs: FloatArray  # (n_obs,)
+    obs_grad: FloatArray  # (n_obs, n + 1): the observables' gradients with respect to x = (u, p)
+    rows_local: FloatArray  # (n_dense, 2 n_x + n_g + K): the dense rows' Jacobian in the ends' variables
+    I: FloatArray  # (K,) integrals
+    E: FloatArray  # (n_E,) extrema
+    params: FloatArray  # (n_p,) the model's parameters, p included
+    blocks: FloatArray  # (N, B) views of u
+    x_end: FloatArray  # (n_x,)
+    g: FloatArray  # (n_g,)
+    nodes: FloatArray  # (N + 1,)
 
 
 class CollocationFunctions:
@@ -51,7 +73,7 @@ class CollocationFunctions:
     """
 
     def __init__(self, kern: Kernel, intervals: int, parameter: str, monitors: Mapping[str, str],
-                 events: Optional[Mapping[str, Tuple[str, float]]] = None):
+                 events: Optional[Mapping[str, Tuple[str, float]]] = None) -> None:
         self.kernel = k = kern
         self.evaluator = ev = BlockEvaluator(kern, intervals)
         model = k.model
@@ -74,14 +96,14 @@ class CollocationFunctions:
         self._last: Optional[_Point] = None
 
     # ------------------------------------------------------------------ evaluation
-    def parameters(self, p: float, theta: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    def parameters(self, p: float, theta: FloatArray) -> Tuple[FloatArray, FloatArray]:
         """Mesh nodes and the model's parameter vector (p inserted at its place)."""
         nodes = theta[: self.N + 1]
         rest = theta[self.N + 1:]
         k = self.parameter_index
         return nodes, np.concatenate([rest[:k], [p], rest[k:]])
 
-    def _evaluate(self, u: np.ndarray, p: float, theta: np.ndarray) -> _Point:
+    def _evaluate(self, u: FloatArray, p: float, theta: FloatArray) -> _Point:
         key = (float(p), u.tobytes(), theta.tobytes())
         if self._last is not None and self._last.key == key:
             return self._last
@@ -129,20 +151,20 @@ class CollocationFunctions:
         self._last = pt
         return pt
 
-    def linearize(self, u: np.ndarray, p: float, theta: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def linearize(self, u: FloatArray, p: float, theta: FloatArray) -> Tuple[FloatArray, FloatArray, FloatArray]:
         """F (n,), the nonzeros of J_u in the order of :attr:`jacobian_pattern`, F_p (n,)."""
         pt = self._evaluate(u, p, theta)
         return pt.F, pt.J.data, pt.F_p
 
-    def residual(self, u: np.ndarray, p: float, theta: np.ndarray) -> np.ndarray:
+    def residual(self, u: FloatArray, p: float, theta: FloatArray) -> FloatArray:
         return self._evaluate(u, p, theta).F
 
-    def scalars(self, u: np.ndarray, p: float, theta: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    def scalars(self, u: FloatArray, p: float, theta: FloatArray) -> Tuple[FloatArray, FloatArray]:
         """Values and gradients (k, n + 1) of the monitors then the events."""
         pt = self._evaluate(u, p, theta)
         return pt.obs[self._scalar_obs] - self._scalar_offsets, pt.obs_grad[self._scalar_obs]
 
-    def outputs(self, u: np.ndarray, p: float, theta: np.ndarray) -> Dict[str, float]:
+    def outputs(self, u: FloatArray, p: float, theta: FloatArray) -> Dict[str, float]:
         """Observables and diagnostics by name."""
         pt = self._evaluate(u, p, theta)
         names = self.kernel.model.outputs
@@ -150,8 +172,8 @@ class CollocationFunctions:
         return dict(zip(names, [float(v) for v in np.concatenate([pt.obs, diag])]))
 
     # ------------------------------------------------------------------ second derivatives
-    def _hessian_vector(self, pt: _Point, v: np.ndarray, w_rows_interval: np.ndarray, w_dense: np.ndarray,
-                        w_obs: np.ndarray) -> np.ndarray:
+    def _hessian_vector(self, pt: _Point, v: FloatArray, w_rows_interval: FloatArray, w_dense: FloatArray,
+                        w_obs: FloatArray) -> FloatArray:
         k, ev, N, n = self.kernel, self.evaluator, self.N, self.n
         B, n_x, n_g, n_p = k.B, k.n_x, k.n_g, k.n_p
         kp = self.parameter_index
@@ -203,14 +225,14 @@ class CollocationFunctions:
         out[n] += per[:, k.C + kp].sum()
         return out
 
-    def second_derivative(self, u: np.ndarray, p: float, theta: np.ndarray, w: np.ndarray, v: np.ndarray) -> np.ndarray:
+    def second_derivative(self, u: FloatArray, p: float, theta: FloatArray, w: FloatArray, v: FloatArray) -> FloatArray:
         """grad_x (w^T F_x v) = sum_r w_r grad^2 F_r v, x = (u, p): w (n,), v (n + 1,)."""
         pt = self._evaluate(u, p, theta)
         ev = self.evaluator
         w_int = w[ev.top:ev.top + self.N * self.kernel.R]
         return self._hessian_vector(pt, v, w_int, w[ev.dense_rows], np.zeros(self.kernel.n_obs))
 
-    def monitor_hessian_vector(self, key: str, u: np.ndarray, p: float, theta: np.ndarray, v: np.ndarray) -> np.ndarray:
+    def monitor_hessian_vector(self, key: str, u: FloatArray, p: float, theta: FloatArray, v: FloatArray) -> FloatArray:
         """Hessian of monitor ``key`` with respect to x = (u, p) times v."""
         pt = self._evaluate(u, p, theta)
         w_obs = np.zeros(self.kernel.n_obs)
