@@ -24,15 +24,21 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any, Dict, Mapping, Sequence, Tuple
+from typing import TYPE_CHECKING, Dict, Hashable, Mapping, Optional, Sequence, Tuple
 
 import casadi as ca
 import numpy as np
 
+from .._typing import ArrayLike, Expression, FloatArray, IntArray
 from ..sparse_ad import sparse_jacobian
 from .model import BVPModel, EndView, StageView
 from .scheme import CollocationScheme
 from .scheme import scheme as get_scheme
+
+if TYPE_CHECKING:  # imported on first use only at run time (kernel and condensation import this module)
+    from .condensation import CondensedSolver
+    from .kernel import BlockEvaluator, Kernel
+    from .newton import Evaluator
 
 __all__ = ["CompiledBVP", "Layout", "ParameterLayout", "compiled_bvp", "BACKENDS"]
 
@@ -49,7 +55,7 @@ class ParameterLayout:
     fields : sequence of (name, size)
     """
 
-    def __init__(self, fields: Sequence[Tuple[str, int]]):
+    def __init__(self, fields: Sequence[Tuple[str, int]]) -> None:
         self.fields = tuple((str(name), int(size)) for name, size in fields)
         self.slices: Dict[str, slice] = {}
         start = 0
@@ -64,7 +70,7 @@ class ParameterLayout:
     def names(self) -> Tuple[str, ...]:
         return tuple(name for name, _ in self.fields)
 
-    def pack(self, values: Mapping[str, Any]) -> np.ndarray:
+    def pack(self, values: Mapping[str, ArrayLike]) -> FloatArray:
         """The vector from a mapping name -> value(s); every field must be given."""
         missing = [name for name in self.slices if name not in values]
         if missing:
@@ -77,14 +83,14 @@ class ParameterLayout:
             out[sl] = value
         return out
 
-    def get(self, vector: np.ndarray, name: str) -> np.ndarray:
+    def get(self, vector: ArrayLike, name: str) -> FloatArray:
         """The values of one field (a view)."""
         return np.asarray(vector)[self.slices[name]]
 
-    def unpack(self, vector: np.ndarray) -> Dict[str, np.ndarray]:
+    def unpack(self, vector: ArrayLike) -> Dict[str, FloatArray]:
         return {name: self.get(vector, name) for name in self.slices}
 
-    def symbols(self, vector: Any) -> Dict[str, Any]:
+    def symbols(self, vector: Expression) -> Dict[str, Expression]:
         """Named slices of a CasADi symbol of size :attr:`size`."""
         return {name: vector[sl] for name, sl in self.slices.items()}
 
@@ -117,23 +123,23 @@ class Layout:
     def size(self) -> int:
         return self.intervals * self.block + self.n_x + self.n_g
 
-    def states(self, w: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    def states(self, w: FloatArray) -> Tuple[FloatArray, FloatArray]:
         """State unknowns at the interpolation nodes, shape (N, n_x, d + 1), and at the right end (n_x,)."""
         blocks = w[: self.intervals * self.block].reshape(self.intervals, self.block)
         z = blocks[:, : self.n_x * (self.degree + 1)].reshape(self.intervals, self.degree + 1, self.n_x)
         end = w[self.intervals * self.block: self.intervals * self.block + self.n_x]
         return np.transpose(z, (0, 2, 1)), end
 
-    def algebraic(self, w: np.ndarray) -> np.ndarray:
+    def algebraic(self, w: FloatArray) -> FloatArray:
         """Algebraic unknowns at the collocation points, shape (N, n_y, d)."""
         blocks = w[: self.intervals * self.block].reshape(self.intervals, self.block)
         y = blocks[:, self.n_x * (self.degree + 1):].reshape(self.intervals, self.degree, self.n_y)
         return np.transpose(y, (0, 2, 1))
 
-    def globals(self, w: np.ndarray) -> np.ndarray:
+    def globals(self, w: FloatArray) -> FloatArray:
         return w[self.size - self.n_g:]
 
-    def glob(self, w: np.ndarray, name: str) -> float:
+    def glob(self, w: FloatArray, name: str) -> float:
         """One global unknown by name."""
         return float(self.globals(w)[self.model.global_index(name)])
 
@@ -141,14 +147,14 @@ class Layout:
         """Index of a global unknown in w."""
         return self.size - self.n_g + self.model.global_index(name)
 
-    def pack(self, z: np.ndarray, y: np.ndarray, end: np.ndarray, g: np.ndarray) -> np.ndarray:
+    def pack(self, z: FloatArray, y: FloatArray, end: ArrayLike, g: ArrayLike) -> FloatArray:
         """Inverse of :meth:`states` / :meth:`algebraic` / :meth:`globals`."""
         zz = np.transpose(z, (0, 2, 1)).reshape(self.intervals, -1)
         yy = np.transpose(y, (0, 2, 1)).reshape(self.intervals, -1)
         return np.concatenate([np.hstack([zz, yy]).ravel(), np.asarray(end, float), np.asarray(g, float)])
 
 
-def reference_rows(model: BVPModel, s: Any, params: Any) -> Tuple[Any, Any]:
+def reference_rows(model: BVPModel, s: Expression, params: Expression) -> Tuple[Expression, Expression]:
     """x_ref(s) and dx_ref/ds as (n_x, m) CasADi matrices (zero rows for states without one)."""
     reference = model.reference(s, params) if model.reference is not None else {}
     unknown = set(reference) - set(model.states)
@@ -210,8 +216,23 @@ class CompiledBVP:
     * ``parameter_jacobian(w, theta)`` -> dF/dtheta (built on first use)
     """
 
+    # the CasADi functions of the expanded graph: instance attributes set by _build, which
+    # __getattr__ calls on first access for the kernel backend
+    residual: ca.Function
+    residual_jacobian: ca.Function
+    outputs: ca.Function
+    outputs_jacobian: ca.Function
+    _symbols: Tuple[Expression, Expression, Expression]  # (w, theta, residual)
+    #: residual rows by block name ("left", "intervals", "right", "equations")
+    rows: Dict[str, slice]
+    #: the CSC pattern (row indices, column pointers) of J
+    jacobian_pattern: Tuple[IntArray, IntArray]
+    # the kernel backend only
+    kernel: Kernel
+    block_evaluator: BlockEvaluator
+
     def __init__(self, model: BVPModel, intervals: int, degree: int, kind: str, backend: str = "kernel",
-                 key: Any = None):
+                 key: Optional[Hashable] = None) -> None:
         self.model = model
         self.scheme: CollocationScheme = get_scheme(degree, kind)
         self.intervals = int(intervals)
@@ -243,7 +264,7 @@ class CompiledBVP:
                 raise ValueError(f"{model.name}: {k.n_left} left + {k.n_right} right conditions + {k.n_eq} equations "
                                  f"do not close the system ({self.layout.size} unknowns)")
 
-    def __getattr__(self, name: str) -> Any:
+    def __getattr__(self, name: str) -> object:
         # the CasADi functions of the expanded graph (residual, residual_jacobian, outputs,
         # outputs_jacobian) are built on first use only: the kernel backend does not need them
         if name in ("residual", "residual_jacobian", "outputs", "outputs_jacobian", "_symbols") and name not in self.__dict__:
@@ -259,14 +280,14 @@ class CompiledBVP:
     def theta_size(self) -> int:
         return self.parameters.size
 
-    def theta(self, nodes: np.ndarray, values: Mapping[str, float]) -> np.ndarray:
+    def theta(self, nodes: ArrayLike, values: Mapping[str, float]) -> FloatArray:
         """The parameter vector from mesh nodes and the model parameters by name."""
         nodes = np.asarray(nodes, dtype=float)
         if nodes.shape != (self.intervals + 1,):
             raise ValueError(f"mesh has {nodes.size} nodes, the compiled BVP expects {self.intervals + 1}")
         return self.parameters.pack({"mesh": nodes, **values})
 
-    def nodes(self, theta: np.ndarray) -> np.ndarray:
+    def nodes(self, theta: FloatArray) -> FloatArray:
         return self.parameters.get(theta, "mesh")
 
     # ------------------------------------------------------------------ build
@@ -341,8 +362,8 @@ class CompiledBVP:
 
     def equation_row(self, index: int) -> int:
         """Row of the ``index``-th equation of the global unknowns in the residual."""
-        rows = self.rows["equations"]
-        return rows.start + index
+        start: int = self.rows["equations"].start
+        return start + index
 
     @cached_property
     def parameter_jacobian(self) -> ca.Function:
@@ -351,7 +372,7 @@ class CompiledBVP:
         return ca.Function("parameter_jacobian", [w, theta], [ca.jacobian(residual, theta)])
 
     @cached_property
-    def evaluator(self) -> Any:
+    def evaluator(self) -> Evaluator:
         """The buffered (F, J) evaluator of this BVP (one per compiled BVP; not re-entrant)."""
         if self.backend == "kernel":
             return self.block_evaluator
@@ -360,7 +381,7 @@ class CompiledBVP:
         return SparseEvaluator(self.residual_jacobian, self.jacobian_pattern, self.size, self.theta_size)
 
     @cached_property
-    def condensed_solver(self) -> Any:
+    def condensed_solver(self) -> Optional[CondensedSolver]:
         """The static-condensation factorisation of this BVP's Jacobian (None: use SuperLU)."""
         from .condensation import CondensedSolver
 
@@ -369,7 +390,7 @@ class CompiledBVP:
         except ValueError:
             return None
 
-    def output_values(self, w: np.ndarray, theta: np.ndarray) -> Dict[str, float]:
+    def output_values(self, w: FloatArray, theta: FloatArray) -> Dict[str, float]:
         """Observables and diagnostics by name."""
         if self.backend == "kernel":
             values = self.block_evaluator.outputs(w, theta)
@@ -377,20 +398,17 @@ class CompiledBVP:
             values = np.asarray(self.outputs(w, theta), dtype=float).ravel()
         return dict(zip(self.output_names, (float(v) for v in values)))
 
-    def observable_gradients(self, w: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    def observable_gradients(self, w: FloatArray, theta: FloatArray) -> FloatArray:
         """d(observables)/dw at (w, theta), shape (number of observables, n)."""
         if self.backend == "kernel":
             return self.block_evaluator.observable_gradients(w, theta)
         return np.asarray(self.outputs_jacobian(w, theta).full())
 
 
-if False:  # pragma: no cover - typing only
-    pass
-
-_CACHE: Dict[Tuple[Any, ...], CompiledBVP] = {}
+_CACHE: Dict[Tuple[Hashable, int, int, str, str], CompiledBVP] = {}
 
 
-def compiled_bvp(model: BVPModel, intervals: int, degree: int, kind: str, key: Any = None,
+def compiled_bvp(model: BVPModel, intervals: int, degree: int, kind: str, key: Optional[Hashable] = None,
                  backend: str = "kernel") -> CompiledBVP:
     """The cached :class:`CompiledBVP` of a model and discretisation structure.
 

@@ -667,5 +667,4 @@ class CondensedSolver:
 
 def condensed_solver(bvp: CompiledBVP) -> Optional[CondensedSolver]:
     """The :class:`CondensedSolver` of a compiled BVP (built once by the BVP; None: use SuperLU)."""
-    solver: Optional[CondensedSolver] = bvp.condensed_solver  # (typed Any by CompiledBVP)
-    return solver
+    return bvp.condensed_solver
