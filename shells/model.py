@@ -40,17 +40,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Any, Dict, List, Tuple
+from typing import Dict, List, Protocol, Tuple, Type
 
 import casadi as ca
 import numpy as np
 
+from continuation._typing import Expression
 from continuation.collocation import BVPModel, EndView, StageView
+from continuation.collocation.model import Reference
 
 from .geometry import reference_area, reference_length, reference_shape, reference_volume
 from .laws import Law
 
-__all__ = ["shape_model", "CONTROLS", "control_parameters", "LocalTension", "UniformTension", "aux_names"]
+__all__ = ["shape_model", "CONTROLS", "control_parameters", "LocalTension", "UniformTension", "LawInterface", "aux_names"]
 
 #: control weights (area, volume, pressure) of the control equation
 #: c_A (A/A0 - target) + c_V (V/V0 - target) + c_P (DeltaP_hat - target) = 0
@@ -70,11 +72,32 @@ def control_parameters(control: str, target: float) -> Dict[str, float]:
 class Stage:
     """What a law supplies at the collocation points (CasADi rows)."""
 
-    lambda_s: Any
-    lambda_phi: Any
-    sigma_s: Any  # the meridional tension entering the shape equations
-    sigma_phi: Any
-    residuals: List[Any]  # algebraic residuals (one per algebraic unknown)
+    lambda_s: Expression
+    lambda_phi: Expression
+    sigma_s: Expression  # the meridional tension entering the shape equations
+    sigma_phi: Expression
+    residuals: List[Expression]  # algebraic residuals (one per algebraic unknown)
+
+
+class LawInterface(Protocol):
+    """How a law enters the shape equations (:class:`LocalTension`, :class:`UniformTension`)."""
+
+    law: Law
+    #: the unknowns the law adds to the shape model
+    states: Tuple[str, ...]
+    algebraic: Tuple[str, ...]
+    globals: Tuple[str, ...]
+
+    def stage(self, v: StageView, law_params: Expression) -> Stage:
+        """Stretches, tensions and algebraic residuals at the collocation points."""
+        ...
+
+    def apex_stress(self, e: EndView) -> Expression:
+        ...
+
+    def equations(self, e: EndView, area_stretch: Expression, law_params: Expression) -> List[Expression]:
+        """Equations of the law's global unknowns."""
+        ...
 
 
 class LocalTension:
@@ -85,14 +108,14 @@ class LocalTension:
     skin) add the law's own residuals.
     """
 
-    def __init__(self, law: Law):
+    def __init__(self, law: Law) -> None:
         self.law = law
         self.states: Tuple[str, ...] = ("sigma_s",)
         self.aux_names = aux_names(law)
         self.algebraic: Tuple[str, ...] = ("lambda_s",) + self.aux_names
         self.globals: Tuple[str, ...] = ()
 
-    def stage(self, v: StageView, law_params: Any) -> Stage:
+    def stage(self, v: StageView, law_params: Expression) -> Stage:
         lambda_s = v.algebraic("lambda_s")
         lambda_phi = v.state("r") / ca.sin(v.s)
         aux = [v.algebraic(name) for name in self.aux_names] or None
@@ -103,10 +126,10 @@ class LocalTension:
             residuals += self.law.aux_residual(lambda_s, lambda_phi, law_params, aux)
         return Stage(lambda_s, lambda_phi, sigma_s, sigma_phi, residuals)
 
-    def apex_stress(self, e: EndView) -> Any:
+    def apex_stress(self, e: EndView) -> Expression:
         return e.at_left("sigma_s")
 
-    def equations(self, e: EndView, area_stretch: Any, law_params: Any) -> List[Any]:
+    def equations(self, e: EndView, area_stretch: Expression, law_params: Expression) -> List[Expression]:
         return []
 
 
@@ -118,22 +141,22 @@ class UniformTension:
     spherical sector.
     """
 
-    def __init__(self, law: Law):
+    def __init__(self, law: Law) -> None:
         self.law = law
         self.states: Tuple[str, ...] = ()
         self.algebraic: Tuple[str, ...] = ()
         self.globals: Tuple[str, ...] = ("tension", "lambda_s")
 
-    def stage(self, v: StageView, law_params: Any) -> Stage:
+    def stage(self, v: StageView, law_params: Expression) -> Stage:
         tension = v.glob("tension")
         lambda_s = v.glob("lambda_s")
         lambda_phi = v.state("r") / ca.sin(v.s)
         return Stage(lambda_s, lambda_phi, tension, tension, [])
 
-    def apex_stress(self, e: EndView) -> Any:
+    def apex_stress(self, e: EndView) -> Expression:
         return e.glob("tension")
 
-    def equations(self, e: EndView, area_stretch: Any, law_params: Any) -> List[Any]:
+    def equations(self, e: EndView, area_stretch: Expression, law_params: Expression) -> List[Expression]:
         return [e.glob("tension") - self.law.tension(area_stretch, law_params)]
 
 
@@ -143,27 +166,27 @@ def aux_names(law: Law) -> Tuple[str, ...]:
     return names if len(names) == law.n_aux else tuple(f"aux{k}" for k in range(law.n_aux))
 
 
-def _interface(law: Law) -> Any:
+def _interface(law: Law) -> LawInterface:
     return LocalTension(law) if law.local else UniformTension(law)
 
 
 @lru_cache(maxsize=None)
-def _shape_model(law_type: type, law: Law) -> BVPModel:
+def _shape_model(law_type: Type[Law], law: Law) -> BVPModel:
     interface = _interface(law)
     n_law = len(law_type.parameter_names)
     parameters = tuple(law_type.parameter_names) + ("capillary_ratio",) + CONTROL_PARAMETERS
     index = {name: i for i, name in enumerate(parameters)}
 
-    def law_params(p: Any) -> Any:
+    def law_params(p: Expression) -> Expression:
         return p[:n_law]  # the law's parameters lead, in the law's order
 
-    def rho(p: Any) -> Any:
+    def rho(p: Expression) -> Expression:
         return p[index["capillary_ratio"]]
 
     def stage(v: StageView) -> Stage:
-        return interface.stage(v, law_params(v.p))  # type: ignore[no-any-return]
+        return interface.stage(v, law_params(v.p))
 
-    def dynamics(v: StageView) -> Tuple[Dict[str, Any], List[Any]]:
+    def dynamics(v: StageView) -> Tuple[Dict[str, Expression], List[Expression]]:
         t = stage(v)
         r, psi = v.state("r"), v.state("psi")
         dp = 2.0 * v.glob("pressure")
@@ -178,13 +201,13 @@ def _shape_model(law_type: type, law: Law) -> BVPModel:
             rates["sigma_s"] = ls * cos_psi / r * (sigma_phi - sigma_s)
         return rates, t.residuals
 
-    def area_stretch(e: EndView) -> Any:
+    def area_stretch(e: EndView) -> Expression:
         return 1.0 + e.integral("area") / reference_area(rho(e.p))
 
-    def volume_stretch(e: EndView) -> Any:
+    def volume_stretch(e: EndView) -> Expression:
         return 1.0 + e.integral("volume") / reference_volume(rho(e.p))
 
-    def equations(e: EndView) -> List[Any]:
+    def equations(e: EndView) -> List[Expression]:
         target = e.param("target")
         control = (e.param("control_area") * (area_stretch(e) - target)
                    + e.param("control_volume") * (volume_stretch(e) - target)
@@ -193,30 +216,30 @@ def _shape_model(law_type: type, law: Law) -> BVPModel:
 
     # area and volume as deviations from the reference (A0, V0 are added exactly), so that the
     # reference state is reproduced to rounding
-    def area(v: StageView) -> Any:  # dA = 2 pi r ds = 2 pi r lambda_s ds0, minus the reference 2 pi r0 ds0
+    def area(v: StageView) -> Expression:  # dA = 2 pi r ds = 2 pi r lambda_s ds0, minus the reference 2 pi r0 ds0
         return v.state("r") * stage(v).lambda_s - ca.sin(v.s)
 
-    def volume(v: StageView) -> Any:  # dV = pi r^2 sin(psi) ds, minus the reference
+    def volume(v: StageView) -> Expression:  # dV = pi r^2 sin(psi) ds, minus the reference
         r = v.state("r")
         return r ** 2 * stage(v).lambda_s * ca.sin(v.state("psi")) - ca.sin(v.s) ** 3
 
-    def contour_length(v: StageView) -> Any:
+    def contour_length(v: StageView) -> Expression:
         ls = stage(v).lambda_s
         return ls * ca.DM.ones(1, v.s.shape[1]) if ls.shape[1] == 1 else ls
 
-    def first_integral(v: StageView) -> Any:  # sigma_s sin psi = DP r / 2
+    def first_integral(v: StageView) -> Expression:  # sigma_s sin psi = DP r / 2
         t = stage(v)
         sigma_s = t.sigma_s * ca.SX.ones(1, v.s.shape[1]) if t.sigma_s.shape[1] == 1 else t.sigma_s
         return ca.fabs(sigma_s * ca.sin(v.state("psi")) - v.glob("pressure") * v.state("r"))
 
-    def tensions(v: StageView) -> Any:
+    def tensions(v: StageView) -> Expression:
         t = stage(v)
         if "sigma_s" in interface.states:
             return ca.horzcat(v.state("sigma_s"), t.sigma_phi)
         return t.sigma_s
 
-    def reference(s0: Any, p: Any) -> Dict[str, Tuple[Any, Any]]:
-        return reference_shape(s0)  # type: ignore[no-any-return]
+    def reference(s0: Expression, p: Expression) -> Reference:
+        return reference_shape(s0)
 
     return BVPModel(
         name=f"droploon shape equations ({law_type.name})",
@@ -262,12 +285,14 @@ def shape_model(law: Law) -> BVPModel:
 
     Every law of one type shares the model (and its compiled discretisations).
     """
-    return _shape_model(type(law), _representative(type(law), law))
+    # mypy false positive (arg-type): a class is hashable, but mypy checks type[Law] against
+    # Hashable with the instances' __hash__ (an unbound method, so the signatures differ)
+    return _shape_model(type(law), _representative(type(law), law))  # type: ignore[arg-type]
 
 
-_REPRESENTATIVES: Dict[type, Law] = {}
+_REPRESENTATIVES: Dict[Type[Law], Law] = {}
 
 
-def _representative(law_type: type, law: Law) -> Law:
+def _representative(law_type: Type[Law], law: Law) -> Law:
     """One instance per law type: its expressions take their numbers from the parameter vector."""
     return _REPRESENTATIVES.setdefault(law_type, law)
