@@ -9,28 +9,36 @@ the outputs by name, the refined mesh of the error estimates and the transfer be
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Dict
+from typing import TYPE_CHECKING, Dict, Optional, Tuple
 
 import numpy as np
 
+from continuation._typing import ArrayLike, FloatArray
 from continuation.collocation import CompiledBVP
 from continuation.collocation import adapted_nodes as _adapted_nodes
 from continuation.collocation import compiled_bvp as _compiled_bvp
 from continuation.collocation import prolongate as _prolongate
 
+from .laws import Law
 from .mesh import Discretisation, apex_density
 from .model import CONTROLS, control_parameters, shape_model
 from .scene import Scene
 
+if TYPE_CHECKING:
+    from continuation.collocation.condensation import CondensedSolver
+    from continuation.collocation.newton import Evaluator
+
 __all__ = ["compiled_bvp", "Discretised", "CONTROLS", "adapted_nodes", "adapt"]
 
 
-def compiled_bvp(law, intervals: int, degree: int, kind: str) -> CompiledBVP:
+def compiled_bvp(law: Law, intervals: int, degree: int, kind: str) -> CompiledBVP:
     """The cached compiled shape model for the law's *type* and the discretisation structure.
 
     Parameter values are inputs, so every law of one type shares the compiled functions.
     """
-    return _compiled_bvp(shape_model(law), intervals, degree, kind, key=type(law))
+    # mypy false positive (arg-type): a class is hashable, but mypy checks type[Law] against
+    # Hashable with the instances' __hash__ (an unbound method, so the signatures differ)
+    return _compiled_bvp(shape_model(law), intervals, degree, kind, key=type(law))  # type: ignore[arg-type]
 
 
 @dataclass
@@ -39,18 +47,20 @@ class Discretised:
 
     scene: Scene
     discretisation: Discretisation
-    nodes: np.ndarray = field(default=None)
+    # None (the default): the discretisation's mesh.  Typed as what it is after __post_init__
+    # (an array, as the methods and continuation.collocation.protocols.Discretised need)
+    nodes: FloatArray = field(default=None)  # type: ignore[arg-type]
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         ref = self.scene.reference
         if self.nodes is None:
             self.nodes = self.discretisation.nodes(ref.rho, ref.length)
         d = self.discretisation
-        self.bvp = compiled_bvp(self.scene.model, d.intervals, d.degree, d.scheme)
+        self.bvp: CompiledBVP = compiled_bvp(self.scene.model, d.intervals, d.degree, d.scheme)
         #: buffered (F, J) evaluator of the compiled BVP (returns copies: safe to share in one thread)
-        self.evaluate = self.bvp.evaluator
+        self.evaluate: Evaluator = self.bvp.evaluator
         #: static condensation of the Jacobian (None: SuperLU)
-        self.linear_solver = self.bvp.condensed_solver
+        self.linear_solver: Optional[CondensedSolver] = self.bvp.condensed_solver
 
     def parameter_values(self, control: str, target: float) -> Dict[str, float]:
         """The model parameters by name: the law's, the capillary ratio and the control."""
@@ -60,19 +70,19 @@ class Discretised:
         values.update(control_parameters(control, target))
         return values
 
-    def theta(self, control: str, target: float) -> np.ndarray:
+    def theta(self, control: str, target: float) -> FloatArray:
         return self.bvp.theta(self.nodes, self.parameter_values(control, target))
 
-    def guess(self, area_stretch: float) -> np.ndarray:
+    def guess(self, area_stretch: float) -> FloatArray:
         from .guess import sector_guess
 
         return sector_guess(self.bvp, self.scene.model, self.scene.capillary_ratio, self.nodes, area_stretch)
 
-    def outputs(self, w: np.ndarray, theta: np.ndarray) -> Dict[str, float]:
+    def outputs(self, w: FloatArray, theta: FloatArray) -> Dict[str, float]:
         """Observables and diagnostics of the model by name (see :mod:`shells.model`)."""
         return self.bvp.output_values(w, theta)
 
-    def with_nodes(self, nodes) -> "Discretised":
+    def with_nodes(self, nodes: ArrayLike) -> "Discretised":
         """The same scene on another mesh (any number of intervals)."""
         nodes = np.asarray(nodes, dtype=float)
         return Discretised(self.scene, self.discretisation.with_mesh(nodes), nodes)
@@ -82,12 +92,12 @@ class Discretised:
         mid = 0.5 * (self.nodes[1:] + self.nodes[:-1])
         return self.with_nodes(np.sort(np.concatenate([self.nodes, mid])))
 
-    def prolongate(self, w: np.ndarray, fine: "Discretised") -> np.ndarray:
+    def prolongate(self, w: FloatArray, fine: "Discretised") -> FloatArray:
         """Evaluate the collocation polynomials of ``w`` at the unknowns of another mesh."""
         return _prolongate(self, w, fine)
 
 
-def adapted_nodes(discretised: Discretised, w: np.ndarray, intervals: int = None) -> np.ndarray:
+def adapted_nodes(discretised: Discretised, w: FloatArray, intervals: Optional[int] = None) -> FloatArray:
     """De Boor equidistribution of the solution's monitor, with the apex cluster of the shape equations.
 
     The apex is a regular singular point where the node values converge at order 4 only: a small
@@ -96,7 +106,7 @@ def adapted_nodes(discretised: Discretised, w: np.ndarray, intervals: int = None
     return _adapted_nodes(discretised, w, intervals, extra_density=apex_density)
 
 
-def adapt(discretised: Discretised, w: np.ndarray, intervals: int = None):
+def adapt(discretised: Discretised, w: FloatArray, intervals: Optional[int] = None) -> Tuple[Discretised, FloatArray]:
     """A new Discretised on the adapted mesh and the solution interpolated onto it."""
     new = discretised.with_nodes(adapted_nodes(discretised, w, intervals))
     return new, discretised.prolongate(w, new)
