@@ -2,20 +2,27 @@
 from __future__ import annotations
 
 import json
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Dict, List, Mapping, Tuple
 
 import numpy as np
 
 from analysis.critical import critical_extrapolation
 from analysis.stability import pressure_volume_slope, stability_flags
 from continuation import SpecialKind
+from continuation._typing import FloatArray
 
 from .mesh import graded_mesh
 from .profile import PROFILE_DESCRIPTIONS, PROFILE_UNITS
-from .table import Table
+from .table import Table, Variable
 
 if TYPE_CHECKING:
-    pass
+    from continuation import Branch, BranchPoint
+
+    from .branch import BranchSettings, DroploonProblems  # branch.py imports this module (on first use)
+    from .scene import Scene
+
+#: the points of a trace in the order of the dataset: (branch name, index in the branch, point)
+Ordered = List[Tuple[str, int, "BranchPoint"]]
 
 __all__ = ["branch_dataset", "critical_extrapolation"]
 
@@ -34,9 +41,9 @@ SPECIAL_NAMES = {
 }
 
 
-def _points(branches: dict) -> list:
+def _points(branches: Mapping[str, Branch]) -> Ordered:
     """(branch name, index, point) ordered by increasing lambda_A: deflation reversed, then inflation."""
-    ordered = []
+    ordered: Ordered = []
     if "deflation" in branches:
         defl = branches["deflation"].points
         ordered += [("deflation", i, defl[i]) for i in range(len(defl) - 1, 0, -1)]
@@ -45,7 +52,7 @@ def _points(branches: dict) -> list:
     return ordered
 
 
-def _label(point, pressure_neighbours) -> str:
+def _label(point: BranchPoint, pressure_neighbours: Tuple[float, float]) -> str:
     special = point.special
     if not special:
         return ""
@@ -60,7 +67,8 @@ def _label(point, pressure_neighbours) -> str:
     return special.label
 
 
-def branch_dataset(scene, settings, problems, branches: dict) -> Table:
+def branch_dataset(scene: Scene, settings: BranchSettings, problems: DroploonProblems,
+                   branches: Mapping[str, Branch]) -> Table:
     """The branch as a :class:`~shells.table.Table` (``.to_xarray()`` for the Dataset); builds from records only."""
 
     from ._version import __version__
@@ -107,7 +115,7 @@ def branch_dataset(scene, settings, problems, branches: dict) -> Table:
     profiles = {name: np.array([pt.arrays[f"profile_{name}"] for _, _, pt in ordered]).reshape(n, len(t_grid))
                 for name in PROFILE_VARIABLES}
 
-    data_vars = {
+    data_vars: Dict[str, Variable] = {
         "pressure": ("point", pressure, {"long_name": "normalised pressure DeltaP R0 / (2 gamma0)", "units": "1"}),
         "volume_stretch": ("point", volume, {"long_name": "V/V0", "units": "1"}),
         "apex_stress": ("point", apex, {"long_name": "meridional tension at the apex", "units": "gamma0"}),
@@ -132,7 +140,7 @@ def branch_dataset(scene, settings, problems, branches: dict) -> Table:
             data_vars[name] = ("point", values, {"long_name": description.get(name, name), "units": OBSERVABLE_UNITS.get(name, "1")})
     for name in PROFILE_VARIABLES:
         data_vars[name] = (("point", "s0"), profiles[name], {"units": PROFILE_UNITS[name], "long_name": PROFILE_DESCRIPTIONS[name]})
-    coords = {
+    coords: Dict[str, Variable] = {
         "area_stretch": ("point", area, {"long_name": "lambda_A = A/A0", "units": "1"}),
         "s0": ("s0", ref.length * t_grid, {"long_name": "undeformed arclength from the apex", "units": "R0"}),
     }
@@ -162,7 +170,7 @@ def branch_dataset(scene, settings, problems, branches: dict) -> Table:
     return ds
 
 
-def _add_critical(ds, branches, derivs, ordered):
+def _add_critical(ds: Table, branches: Mapping[str, Branch], derivs: FloatArray, ordered: Ordered) -> None:
     """lambda_A,c by extrapolation to DeltaP_hat = 0 from the exact low-pressure points of the deflation."""
     if "deflation" not in branches:
         return
