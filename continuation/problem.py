@@ -136,12 +136,12 @@ class LazyLinearization(Linearization):
             self._derivatives = (jacobian_values, parameter_derivative)
         return self._derivatives
 
-    @property  # type: ignore[override]
-    def jacobian_values(self) -> FloatArray:
+    @property
+    def jacobian_values(self) -> FloatArray:  # type: ignore[override]  # a field made lazy
         return self._loaded()[0]
 
-    @property  # type: ignore[override]
-    def parameter_derivative(self) -> FloatArray:
+    @property
+    def parameter_derivative(self) -> FloatArray:  # type: ignore[override]  # a field made lazy
         return self._loaded()[1]
 
     def is_finite(self) -> bool:

@@ -25,11 +25,20 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Dict, Optional
 
 import numpy as np
 
-from continuation import ContinuationOptions, ExternalProblem, LocateSettings, NewtonSettings, Problem, SpecialKind, continuation
+from continuation import (
+    Branch,
+    ContinuationOptions,
+    ExternalProblem,
+    LocateSettings,
+    NewtonSettings,
+    Problem,
+    SpecialKind,
+    continuation,
+)
 from continuation.collocation import prolongate
 from continuation.collocation.problem import CollocationFunctions
 
@@ -319,10 +328,10 @@ class Trace:
     scene: Scene
     settings: BranchSettings
     table: Table
-    inflation: object
-    deflation: object = None
+    inflation: Branch
+    deflation: Optional[Branch] = None
     elapsed: float = 0.0
-    _dataset: object = field(default=None, repr=False)
+    _dataset: Optional["xr.Dataset"] = field(default=None, repr=False)
 
     @property
     def dataset(self) -> "xr.Dataset":
@@ -406,7 +415,7 @@ class Trace:
 # ---------------------------------------------------------------------------- tracing
 def _options(settings: BranchSettings, direction: int, flat: float) -> ContinuationOptions:
     targets = tuple(v for v in settings.stretch_values if (v - 1.0) * direction > 0)
-    common = dict(
+    common: Dict[str, Any] = dict(
         ds=settings.ds,
         ds_max=settings.ds_max,
         ds_min=1e-10,
@@ -474,12 +483,12 @@ def trace(
     Trace
         Never raises for numerical failure: each branch end has a stop reason.
     """
-    settings = BranchSettings(
+    checked = BranchSettings(
         stretch_max=stretch_max, deflate=deflate, stretch_values=tuple(stretch_values),
         pressure_stop=pressure_stop, tol=tol, **settings,
     )
     with _single_blas_thread():
-        return _trace(scene, settings, discretisation, progress)
+        return _trace(scene, checked, discretisation, progress)
 
 
 def _single_blas_thread():

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, field
+from typing import Optional
 
 import numpy as np
 
@@ -80,8 +81,8 @@ class Solution:
     iterations: int
     message: str
     alternatives: list = field(default_factory=list)
-    _outputs: dict = field(default=None, repr=False)
-    _error: float = field(default=None, repr=False)
+    _outputs: dict = field(default_factory=dict, repr=False)  # set by __post_init__
+    _error: Optional[float] = field(default=None, repr=False)
     _profile: object = field(default=None, repr=False)
 
     def __post_init__(self):
@@ -351,7 +352,7 @@ def solve_all(scene: Scene, *, pressure: float, discretisation: Discretisation =
     stretch); every bracketed crossing of the pressure is then solved under pressure control.
     """
     discretised = Discretised(scene, discretisation or DEFAULT_DISCRETISATION)
-    found = []
+    found: list = []
     for w_a, area_a, w_b, area_b in _pressure_brackets(discretised, pressure):
         sol = solve_discretised(discretised, "pressure", pressure, 0.5 * (w_a + w_b), tol=tol, max_iter=max_iter)
         if sol.converged and not any(abs(sol.area_stretch - s.area_stretch) < 1e-8 for s in found):
