@@ -53,7 +53,7 @@ from .table import Table
 if TYPE_CHECKING:
     import xarray as xr
 
-__all__ = ["trace", "Trace", "BranchSettings"]
+__all__ = ["trace", "Trace", "BranchSettings", "continue_to"]
 
 
 @dataclass(frozen=True)
@@ -528,6 +528,45 @@ def _trace(scene: Scene, settings: BranchSettings, discretisation, progress) -> 
 
     table = branch_dataset(scene, settings, problems, branches)
     return Trace(scene, settings, table, branches["inflation"], branches.get("deflation"), time.perf_counter() - started)
+
+
+def continue_to(scene: Scene, control: str, target: float, discretisation: Discretisation = None,
+                tol: float = 1e-8):
+    """Continue from the reference state to ``control = target`` (area or volume stretch) with the engine.
+
+    What :func:`shells.solve` does when Newton from its built-in guess fails: the branch through
+    the reference state is followed (mesh adaptation within ``tol``, the stop events of a trace:
+    low pressure, compression onset) until the target is located exactly.  Returns the
+    ``Discretised`` of the target point's (adapted) mesh and its unknowns, or None with the
+    reason when the branch ends first (the state does not exist on it, e.g. below the critical
+    stretch).
+    """
+    base = discretisation or DEFAULT_DISCRETISATION
+    direction = 1 if target > 1.0 else -1
+    stretch_max = max(2.0 * target, 1.5) if control == "area_stretch" else 1e4
+    settings = BranchSettings(stretch_max=stretch_max, tol=tol)
+    problems = DroploonProblems(scene, base, settings.pressure_stop)
+    start = Discretised(scene, base)
+    options = _options(settings, direction, scene.reference.flat_area_stretch)
+    if control == "area_stretch":
+        options = options.replace(p_targets=(float(target),), monitor_targets={}, stop_at_targets=True)
+    elif control == "volume_stretch":
+        options = options.replace(p_targets=(), monitor_targets={"volume_stretch": (float(target),)},
+                                  stop_at_targets=True)
+    else:
+        raise ValueError(f"continue_to: control must be 'area_stretch' or 'volume_stretch', got {control!r}")
+    controller = _MeshController(problems, settings)
+    with _single_blas_thread():
+        branch = continuation(
+            problems.problem(len(start.nodes) - 1), start.guess(1.0), 1.0, options, theta=problems.theta(start),
+            direction=direction, point_callback=controller.point_callback, adapt=controller.adapt,
+            needs_adaptation=controller.needs_adaptation, polish=controller.polish_special)
+    kind, name = (SpecialKind.TARGET, "p") if control == "area_stretch" else (SpecialKind.TARGET, "volume_stretch")
+    hits = [pt for pt in branch.points if pt.is_special(kind, name)]
+    if not hits:
+        return None, f"the branch from the reference state ended first: {branch.stop_reason} ({branch.stop_message})"
+    point = hits[0]
+    return problems.discretised(point.arrays["mesh"]), point.u
 
 
 def _progress_bar(progress, settings):

@@ -84,6 +84,7 @@ def branch_dataset(scene: Scene, settings: BranchSettings, problems: DroploonPro
     curve_error = np.array([pt.callback_values.get("curve_error", np.nan) for _, _, pt in ordered])
     area_error = np.array([pt.callback_values.get("area_stretch_error", np.nan) for _, _, pt in ordered])
     apex_error = np.array([pt.callback_values.get("apex_stress_error", np.nan) for _, _, pt in ordered])
+    volume_error = np.array([pt.callback_values.get("volume_error", np.nan) for _, _, pt in ordered])
     min_tension = np.array([pt.callback_values.get("min_tension", np.nan) for _, _, pt in ordered])
     step = np.array([pt.step_size for _, _, pt in ordered])
     intervals = np.array([len(pt.arrays["mesh"]) - 1 for _, _, pt in ordered], dtype=int)
@@ -124,6 +125,7 @@ def branch_dataset(scene: Scene, settings: BranchSettings, problems: DroploonPro
         "curve_error": ("point", curve_error, {"long_name": "distance from the refined (lambda_A, pressure) curve: error_estimate / sqrt(1 + (dP/dlambda_A)^2)", "units": "1"}),
         "area_stretch_error": ("point", area_error, {"long_name": "error estimate of lambda_A at fixed pressure", "units": "1"}),
         "apex_stress_error": ("point", apex_error, {"long_name": "error estimate of the apex stress at fixed lambda_A", "units": "gamma0"}),
+        "volume_stretch_error": ("point", volume_error, {"long_name": "error estimate of V/V0 at fixed lambda_A", "units": "1"}),
         "min_tension": ("point", min_tension, {"long_name": "smallest tension at the collocation points (< 0: compression)", "units": "gamma0"}),
         "intervals": ("point", intervals, {"long_name": "mesh intervals of the point"}),
         "step_size": ("point", step, {"long_name": "continuation arclength step from the previous point of its branch (towards the reference)"}),

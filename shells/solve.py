@@ -314,7 +314,37 @@ def solve(
         guess_area = _area_guess_for_volume(scene, target)
     w0 = initial.w if initial is not None else discretised.guess(guess_area)
     sol = solve_discretised(discretised, control, target, w0, tol=tol, max_iter=max_iter)
+    if not sol.converged and initial is None:
+        sol = _solve_by_continuation(discretised, control, target, tol, max_iter, sol)
     return _finish(sol, raise_on_failure)
+
+
+def _solve_by_continuation(discretised: Discretised, control: str, target: float, tol: float, max_iter: int,
+                           failed: Solution) -> Solution:
+    """Newton from the sector guess failed: follow the branch from the reference state to the target.
+
+    The built-in guess is poor near the critical stretch (the shape is a scaled sphere with a
+    flat collar, far from a spherical sector) even where the state exists.  The engine continues
+    from lambda_A = 1 with mesh adaptation (:func:`shells.branch.continue_to`); the state found
+    is then solved on the requested discretisation from there, and returned on the continuation's
+    adapted mesh when the requested mesh cannot resolve it.  ``failed`` is returned, its message
+    extended, if the branch ends before the target (the state does not exist on it).
+    """
+    from .branch import continue_to
+
+    adapted, w = continue_to(discretised.scene, control, target, discretised.discretisation)
+    if adapted is None:
+        failed.message += f"; continuation from the reference state: {w}"
+        return failed
+    requested = solve_discretised(discretised, control, target, adapted.prolongate(w, discretised), tol=tol,
+                                  max_iter=max_iter)
+    if requested.converged and estimate_pressure_error(requested) <= 1e-8:
+        requested.message = "converged (by continuation from the reference state)"
+        return requested
+    sol = solve_discretised(adapted, control, target, w, tol=tol, max_iter=max_iter)
+    sol.message = (f"{sol.message} on the adapted mesh of the continuation from the reference state "
+                   f"({len(adapted.nodes) - 1} intervals; the requested discretisation does not resolve this state)")
+    return sol
 
 
 def _compression_hint(sol: Solution) -> str:
