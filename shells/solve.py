@@ -246,24 +246,70 @@ def _pressure_brackets(discretised: Discretised, pressure: float, area_max: floa
     """Scan the area-controlled branch from lambda_A = 1 both ways for sign changes of DeltaP_hat - pressure.
 
     A natural-parameter sweep with warm starts; returns a list of (w_a, lambda_a, w_b, lambda_b)
-    pairs of neighbouring equilibria that bracket the requested pressure.
+    pairs of neighbouring equilibria that bracket the requested pressure.  A pressure maximum
+    (or minimum) met on the way is located exactly (:func:`_pressure_extremum`): a pressure just
+    below it is crossed twice between two scan points, once on each side of the extremum.
     """
     ref = discretised.scene.reference
     brackets = []
     for direction in (+1, -1):
         area, w = 1.0, discretised.guess(1.0)
-        previous = None
+        history: list = []  # (w, lambda_A, pressure) of the last scan points
         while True:
             sol = solve_discretised(discretised, "area_stretch", area, w, tol=1e-10, max_iter=25)
             if not sol.converged or sol.pressure <= 0 or sol.apex_stress <= 0:
                 break
-            if previous is not None and (previous[2] - pressure) * (sol.pressure - pressure) <= 0:
-                brackets.append((previous[0], previous[1], sol.w, area))
-            previous, w = (sol.w, area, sol.pressure), sol.w
+            history = (history + [(sol.w, area, sol.pressure)])[-3:]
+            if len(history) >= 2 and (history[-2][2] - pressure) * (sol.pressure - pressure) <= 0:
+                brackets.append((history[-2][0], history[-2][1], sol.w, area))
+            elif len(history) == 3 and (history[1][2] - history[0][2]) * (history[1][2] - history[2][2]) > 0:
+                extremum = _pressure_extremum(discretised, history)
+                if extremum is not None:
+                    w_m, area_m, pressure_m = extremum
+                    if (history[0][2] - pressure) * (pressure_m - pressure) <= 0:
+                        brackets.append((history[0][0], history[0][1], w_m, area_m))
+                    if (pressure_m - pressure) * (sol.pressure - pressure) <= 0:
+                        brackets.append((w_m, area_m, sol.w, area))
+            w = sol.w
             area = area * ratio ** direction
             if area > area_max or area <= ref.flat_area_stretch * 1.001:
                 break
     return brackets
+
+
+def _pressure_extremum(discretised: Discretised, history: list, max_iter: int = 30):
+    """The state where dDeltaP_hat/dlambda_A = 0 between the outer two of three scan points.
+
+    Secant iterations on the slope (implicit-function theorem, :meth:`Solution.sensitivity`),
+    kept inside the bracket; returns (w, lambda_A, DeltaP_hat) or None.
+    """
+    (w_a, a, _), _, (w_b, b, _) = history
+    lo, hi = (a, b) if a < b else (b, a)
+    w = history[1][0]
+
+    def slope_at(area, start):
+        sol = solve_discretised(discretised, "area_stretch", area, start, tol=1e-12, max_iter=25)
+        return (sol.sensitivity()["pressure"], sol) if sol.converged else (float("nan"), sol)
+
+    s_lo, sol_lo = slope_at(lo, w)
+    s_hi, sol_hi = slope_at(hi, w)
+    if not (np.isfinite(s_lo) and np.isfinite(s_hi)) or s_lo * s_hi > 0:
+        return None
+    best = sol_lo
+    for _ in range(max_iter):
+        x = hi - s_hi * (hi - lo) / (s_hi - s_lo) if s_hi != s_lo else 0.5 * (lo + hi)
+        if not lo < x < hi:
+            x = 0.5 * (lo + hi)
+        s_x, best = slope_at(x, best.w)
+        if not np.isfinite(s_x):
+            return None
+        if abs(s_x) <= 1e-13 or hi - lo <= 1e-13 * hi:
+            break
+        if s_x * s_lo > 0:
+            lo, s_lo = x, s_x
+        else:
+            hi, s_hi = x, s_x
+    return best.w, best.area_stretch, best.pressure
 
 
 def solve(
@@ -381,10 +427,22 @@ def solve_all(scene: Scene, *, pressure: float, discretisation: Discretisation =
     The branch is swept in lambda_A from 1 (up to lambda_A = 20 and down to the critical
     stretch); every bracketed crossing of the pressure is then solved under pressure control.
     """
+    if not pressure > 0:
+        raise ValueError(
+            f"pressure DeltaP_hat must be > 0, got {pressure!r}: on a capillary the pressure falls to 0 at the "
+            f"critical stretch, where the skin is stress-free; below it the skin would be in compression "
+            f"(it wrinkles), which the membrane model does not describe")
     discretised = Discretised(scene, discretisation or DEFAULT_DISCRETISATION)
     found: list = []
     for w_a, area_a, w_b, area_b in _pressure_brackets(discretised, pressure):
+        # start from the bracket end whose pressure is closer (near an extremum the midpoint of the
+        # unknowns is a poor guess)
         sol = solve_discretised(discretised, "pressure", pressure, 0.5 * (w_a + w_b), tol=tol, max_iter=max_iter)
+        if not sol.converged:
+            for start in (w_a, w_b):
+                sol = solve_discretised(discretised, "pressure", pressure, start, tol=tol, max_iter=max_iter)
+                if sol.converged:
+                    break
         if sol.converged and not any(abs(sol.area_stretch - s.area_stretch) < 1e-8 for s in found):
             found.append(sol)
     return sorted(found, key=lambda s: s.area_stretch)
@@ -399,7 +457,8 @@ def _solve_pressure(discretised, target, tol, max_iter, initial, raise_on_failur
         raise ConvergenceError(
             f"no equilibrium found at pressure DeltaP_hat = {target:g} ({discretised.scene.model.name}, "
             f"alpha = {discretised.scene.model.alpha:g}, rho = {discretised.scene.capillary_ratio:g}): the pressure "
-            f"may exceed the maximum pressure of the branch; trace the branch (shells.trace) to see its range"
+            f"exceeds the maximum pressure of the branch through the reference state (scanned from the critical "
+            f"stretch to lambda_A = 20); trace the branch (shells.trace) to see its range"
         )
     found.sort(key=lambda s: abs(np.log(s.area_stretch)))
     best, others = found[0], found[1:]

@@ -56,3 +56,27 @@ def test_states_below_the_critical_stretch_are_still_refused_by_name():
         shells.solve(scene, area_stretch=0.9)
     assert "continuation from the reference state" in str(info.value)
     assert np.isfinite(shells.solve(scene, area_stretch=0.93).pressure)
+
+
+@pytest.mark.parametrize("gap", [4e-7, 1e-5, 3.6e-4])
+def test_pressures_just_below_the_maximum_have_both_equilibria(gap):
+    scene = shells.Scene(shells.NeoHooke(alpha=0.5), 0.5)
+    ds = shells.trace(scene, stretch_max=1.5, deflate=False).dataset
+    i = list(ds.special.values).index("pressure_maximum")
+    maximum, at = float(ds.pressure[i]), float(ds.area_stretch[i])
+    found = shells.solve_all(scene, pressure=maximum - gap)
+    assert len(found) == 2  # refused before within 4e-7 ... 3.6e-4 of the maximum
+    low, high = found
+    assert low.area_stretch < at < high.area_stretch
+    for sol in found:  # the same states as area-controlled solves
+        check = shells.solve(scene, area_stretch=sol.area_stretch)
+        assert abs(check.pressure - (maximum - gap)) <= 1e-10
+
+
+def test_pressures_that_have_no_equilibrium_are_refused_by_name():
+    scene = shells.Scene(shells.NeoHooke(alpha=0.5), 0.5)
+    with pytest.raises(shells.ConvergenceError, match="exceeds the maximum pressure"):
+        shells.solve(scene, pressure=1.01)
+    for value in (0.0, -0.1):
+        with pytest.raises(ValueError, match="must be > 0"):
+            shells.solve(scene, pressure=value)
