@@ -323,6 +323,7 @@ def solve(
     max_iter: int = 40,
     initial: Solution = None,
     raise_on_failure: bool = True,
+    continue_from_reference: bool = True,
 ) -> Solution:
     """Solve the shape equations for one equilibrium.
 
@@ -341,6 +342,10 @@ def solve(
         Newton tolerance on the scaled step and the residual.
     initial : Solution, optional
         A nearby solution (same discretisation) to start from instead of the sector guess.
+    continue_from_reference : bool
+        If Newton from the built-in guess fails (area or volume control), follow the branch from
+        the reference state to the target with the continuation engine and polish there
+        (default True; near the critical stretch the guess is poor although the state exists).
 
     Raises
     ------
@@ -360,7 +365,7 @@ def solve(
         guess_area = _area_guess_for_volume(scene, target)
     w0 = initial.w if initial is not None else discretised.guess(guess_area)
     sol = solve_discretised(discretised, control, target, w0, tol=tol, max_iter=max_iter)
-    if not sol.converged and initial is None:
+    if not sol.converged and initial is None and continue_from_reference:
         sol = _solve_by_continuation(discretised, control, target, tol, max_iter, sol)
     return _finish(sol, raise_on_failure)
 

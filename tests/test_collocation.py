@@ -187,9 +187,11 @@ def test_bad_controls_raise():
 def test_non_convergence_raises_a_named_error():
     scene = shells.Scene(shells.NeoHooke(alpha=1.0), capillary_ratio=0.5)
     with pytest.raises(shells.ConvergenceError, match="area_stretch = 3"):
-        shells.solve(scene, area_stretch=3.0, max_iter=1)
-    sol = shells.solve(scene, area_stretch=3.0, max_iter=1, raise_on_failure=False)
+        shells.solve(scene, area_stretch=3.0, max_iter=1, continue_from_reference=False)
+    sol = shells.solve(scene, area_stretch=3.0, max_iter=1, raise_on_failure=False, continue_from_reference=False)
     assert not sol.converged and "iterations" in sol.message
+    # by default the state is reached by continuation from the reference state instead
+    assert shells.solve(scene, area_stretch=3.0, max_iter=1).converged
 
 
 def test_stretch_beyond_the_critical_stretch_is_refused_clearly():
