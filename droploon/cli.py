@@ -194,6 +194,114 @@ def cmd_figures(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    import time
+
+    import analysis
+    import shells
+
+    laws = [shells.law_from_name(args.model, alpha, **_law_kwargs(args)) for alpha in args.alpha]
+    started = time.perf_counter()
+    client = None
+    if args.scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise ValueError("--scheduler needs dask.distributed: pip install 'droploon[dask]'") from None
+        client = Client(args.scheduler)
+    try:
+        ds = analysis.sweep(laws, args.rho, stretch_values=args.stretch_values, stretch_max=args.stretch_max,
+                            deflate=not args.no_deflate, tol=args.tol, executor=client, workers=args.workers, out=args.out,
+                            progress=not args.quiet, retry_failed=args.retry_failed)
+    finally:
+        if client is not None:
+            client.close()
+    status = ds.branch_status.values.astype(str)
+    counts = {name: int(np.count_nonzero(status == name)) for name in ("done", "incomplete", "failed", "pending")}
+    print(f"{status.size} branches ({', '.join(f'{v} {k}' for k, v in counts.items() if v)}) in {time.perf_counter() - started:.2f} s; "
+          f"written to {args.out}")
+    for i, alpha in enumerate(ds.alpha.values):
+        for j, rho in enumerate(ds.capillary_ratio.values):
+            if status[i, j] != "done":
+                print(f"droploon: warning: alpha={alpha:g} rho={rho:g}: {status[i, j]}: {ds.branch_reason.values[i, j]}", file=sys.stderr)
+    return 0 if counts["done"] == status.size else 3
+
+
+def cmd_map(args) -> int:
+    import pathlib
+
+    import xarray as xr
+
+    import analysis
+    from figures.maps import draw_map
+    from shells.io import check_writable, write_netcdf
+
+    if _beside(args.out).resolve() == pathlib.Path(args.sweep).resolve():
+        raise ValueError(f"the map's data would overwrite the sweep {args.sweep!r} (written beside --out as "
+                         f"{str(_beside(args.out))!r}): choose another --out")
+    check_writable(_beside(args.out))
+    try:
+        with xr.open_dataset(args.sweep) as ds:
+            sweep = ds.load()
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"cannot read the sweep {args.sweep!r}: {exc}") from None
+    if "branch_status" not in sweep:
+        raise ValueError(f"{args.sweep!r} is not a sweep (droploon sweep writes one)")
+    data = analysis.map_data(sweep, args.quantity, alpha=args.alpha)
+    draw_map(data, args.out)
+    data_path = write_netcdf(data, _beside(args.out))
+    print(f"map of {args.quantity} written to {args.out} (data: {data_path})")
+    return 0
+
+
+def _beside(path: str):
+    import pathlib
+
+    return pathlib.Path(path).with_suffix(".nc")
+
+
+def _law_kwargs(args) -> dict:
+    """The law flags given on the command line (see :func:`law_from_args`), for several alphas."""
+    import types
+
+    law = law_from_args(types.SimpleNamespace(**{**vars(args), "alpha": 1.0}))
+    return {k: v for k, v in law.attrs().items() if k not in ("model", "alpha")}
+
+
+def _values(text: str):
+    """Comma-separated numbers or start:stop:count (both ends included)."""
+    from analysis.sweeps import parse_values
+
+    try:
+        values = parse_values(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    if not values or not all(np.isfinite(values)):
+        raise argparse.ArgumentTypeError(f"expected numbers, got {text!r}")
+    return values
+
+
+def _positive_values(text: str):
+    values = _values(text)
+    if any(v <= 0 for v in values):
+        raise argparse.ArgumentTypeError(f"values must be > 0, got {text!r}")
+    return values
+
+
+def _ratios(text: str):
+    values = _values(text)
+    if not all(0.0 < v < 1.0 for v in values):
+        raise argparse.ArgumentTypeError(f"Rn/R0 values must lie in (0, 1), got {text!r}")
+    return values
+
+
+def _workers(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
+    return value
+
+
 def _stretch_list(text: str):
     try:
         values = [float(v) for v in text.split(",") if v.strip()]
@@ -202,6 +310,12 @@ def _stretch_list(text: str):
     if any(v <= 0 for v in values):
         raise argparse.ArgumentTypeError("area stretches must be > 0")
     return values
+
+
+def _model_names():
+    from shells.laws import LAW_NAMES
+
+    return LAW_NAMES
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -242,6 +356,40 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     add_law_arguments(t)
     t.set_defaults(func=cmd_trace)
+
+    w = sub.add_parser(
+        "sweep",
+        help="trace branches over alpha x Rn/R0 and collect them on exact stretch values (resumable)",
+        description="One branch per (alpha, rho), traced in parallel (a local process pool, or a dask scheduler), "
+        "solved at the exact --stretch-values; the sweep (xarray/netCDF, dimensions alpha, capillary_ratio, "
+        "area_stretch) is written after every finished branch, and running the same command again resumes it. "
+        "Lists are comma-separated values or start:stop:count ranges.",
+    )
+    w.add_argument("--model", choices=tuple(_model_names()), default="neo-hooke", help="constitutive law (default: neo-hooke)")
+    w.add_argument("--alpha", type=_positive_values, default=[10.0], help="elastocapillary numbers, e.g. 1,10 (default: 10)")
+    w.add_argument("--rho", type=_ratios, required=True, help="capillary ratios Rn/R0, e.g. 0.05:0.95:19")
+    w.add_argument("--stretch-values", type=_positive_values, required=True, help="lambda_A values solved exactly, e.g. 1.1:10:40")
+    w.add_argument("--stretch-max", type=_positive, help="end of inflation (default: the largest stretch value)")
+    w.add_argument("--no-deflate", action="store_true", help="inflation only (no critical stretch, no stretch values below 1)")
+    w.add_argument("--tol", type=_positive, default=1e-8, help="tolerance on the error estimate of DeltaP_hat (default: 1e-8)")
+    w.add_argument("--out", type=_output_path, default="sweep.nc", help="output netCDF file, resumed if it exists (default: sweep.nc)")
+    w.add_argument("--workers", type=_workers, help="local worker processes (default: the number of CPUs)")
+    w.add_argument("--scheduler", help="address of a dask.distributed scheduler to run the branches on (needs droploon[dask])")
+    w.add_argument("--retry-failed", action="store_true", help="when resuming, compute failed and incomplete branches again")
+    w.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_law_arguments(w)
+    w.set_defaults(func=cmd_sweep)
+
+    m = sub.add_parser("map", help="draw a map over (Rn/R0, lambda_A) from a sweep (Q, sphere_error, s0_star, ...)",
+                       description="Draw a quantity of a sweep over (Rn/R0, lambda_A) for one alpha: Q and Q_estimate "
+                       "beside the paper's regime formulas, sphere_error (|1 - DeltaP_S/DeltaP|, masked below each "
+                       "branch's critical stretch) with the sector isolines, or any variable of the sweep. The map's "
+                       "data are written as netCDF beside the PNG.")
+    m.add_argument("sweep", help="a sweep file (droploon sweep)")
+    m.add_argument("--quantity", default="Q", help="Q (default), Q_estimate, sphere_error, s0_star, lambda_s_cap or another sweep variable")
+    m.add_argument("--alpha", type=_positive, help="which alpha of the sweep (required if it has several)")
+    m.add_argument("--out", type=_output_path, default="map.png", help="output PNG (default: map.png)")
+    m.set_defaults(func=cmd_map)
 
     f = sub.add_parser("figures", help="regenerate the paper's figures from the package (PNG, and the data of each as netCDF beside it)")
     f.add_argument("--out", default="figures", help="output directory (default: figures)")

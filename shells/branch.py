@@ -43,6 +43,7 @@ from continuation.collocation import prolongate
 from continuation.collocation.problem import CollocationFunctions
 
 from .collocation import adapted_nodes, compiled_bvp
+from .measures import recorded_measures
 from .mesh import Discretisation, graded_mesh
 from .model import shape_model
 from .profile import profile_on_grid
@@ -218,6 +219,7 @@ class _MeshController:
             "intervals": float(len(disc.nodes) - 1),
             "mesh": disc.nodes.copy(),  # the mesh is data carried with the point
             **self._profile(disc, u),
+            **recorded_measures(disc, u, p, errors),  # lambda_s^cap, s0*, Q, ... and errors (shells.measures)
         }
 
     #: adapt when the estimated error exceeds this fraction of tol, down to ADAPT_TARGET: the
@@ -284,6 +286,7 @@ class _MeshController:
             error_estimate=errors["pressure"], curve_error=errors["curve"], area_stretch_error=errors["area_stretch"],
             apex_stress_error=errors["apex_stress"], volume_error=errors["volume_stretch"], intervals=float(intervals),
         )
+        point.callback_values.update(recorded_measures(disc, w, sol.area_stretch, errors))
         point.tangent = np.append(prolongate(original, point.tangent[:-1], disc), point.tangent[-1])
         # what depends on the solution is recorded again for the polished point
         point.arrays.update(self._profile(disc, w), mesh=disc.nodes.copy())

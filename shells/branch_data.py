@@ -6,6 +6,7 @@ from typing import TYPE_CHECKING, Dict, List, Mapping, Tuple
 
 import numpy as np
 
+from analysis.anisotropy import MEASURES, error_attrs, measure_attrs
 from analysis.critical import critical_extrapolation
 from analysis.stability import pressure_volume_slope, stability_flags
 from continuation import SpecialKind
@@ -141,6 +142,10 @@ def branch_dataset(scene: Scene, settings: BranchSettings, problems: DroploonPro
         if name not in data_vars:
             values = np.array([pt.monitors[name] for _, _, pt in ordered])
             data_vars[name] = ("point", values, {"long_name": description.get(name, name), "units": OBSERVABLE_UNITS.get(name, "1")})
+    # the measures of the anisotropy zone and their errors (analysis.anisotropy.MEASURES), as recorded
+    for key, attrs in [item for name in MEASURES for item in ((name, measure_attrs(name)), (f"{name}_error", error_attrs(name)))]:
+        values = np.array([pt.callback_values.get(key, pt.monitors.get(key, np.nan)) for _, _, pt in ordered], dtype=float)
+        data_vars[key] = ("point", values, attrs)
     for name in PROFILE_VARIABLES:
         data_vars[name] = (("point", "s0"), profiles[name], {"units": PROFILE_UNITS[name], "long_name": PROFILE_DESCRIPTIONS[name]})
     coords: Dict[str, Variable] = {

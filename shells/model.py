@@ -34,7 +34,21 @@ and cos(psi)/r are never evaluated there.
 Observables (declared here, computed by the compiled BVP, carried along branches):
 ``area_stretch`` A/A0, ``volume_stretch`` V/V0, ``pressure`` DeltaP_hat, ``apex_stress``,
 ``contour_length`` (deformed meridian length L), ``apex_height`` (height of the apex above
-the capillary plane); diagnostics ``first_integral_error`` and ``min_tension``.
+the capillary plane), ``anisotropy_mean``; diagnostics ``first_integral_error``,
+``min_tension``, ``lambda_s_std`` and ``lambda_phi_std``.
+
+The anisotropy measures (paper Sec. 4.2, Fig. anisotropy_area_stretch: the mean
+<lambda_s/lambda_phi> and the spreads std_s) are integrals over the undeformed contour with
+uniform weight in s0, integrated by the collocation quadrature (order 2d for Gauss-Legendre):
+
+    anisotropy_mean = (1/L0) int_0^L0 (lambda_s/lambda_phi - 1) ds0
+    lambda_s_std    = sqrt(<(lambda_s - 1)^2> - <lambda_s - 1>^2),  <f> = (1/L0) int_0^L0 f ds0
+
+(likewise lambda_phi_std); the shift by 1 makes them exact near the reference state, where
+the stretches are 1 + O(lambda_A - 1).  For a global law (Gibbs) they are taken in the
+isotropic gauge (``measure_stretches`` below), where lambda_s/lambda_phi = 1 exactly.  The
+rim quantities (lambda_s^cap, the decay length s0*, Q) need values the unknowns do not hold
+at the rim: see :mod:`shells.measures`.
 """
 from __future__ import annotations
 
@@ -47,7 +61,7 @@ import numpy as np
 
 from continuation._typing import Expression
 from continuation.collocation import BVPModel, EndView, StageView
-from continuation.collocation.model import Reference
+from continuation.collocation.model import EndFunction, Reference, StageFunction
 
 from .geometry import reference_area, reference_length, reference_shape, reference_volume
 from .laws import Law
@@ -227,6 +241,39 @@ def _shape_model(law_type: Type[Law], law: Law) -> BVPModel:
         ls = stage(v).lambda_s
         return ls * ca.DM.ones(1, v.s.shape[1]) if ls.shape[1] == 1 else ls
 
+    def measure_stretches(v: StageView) -> Tuple[Expression, Expression]:
+        """(lambda_s, lambda_phi) of the anisotropy measures at the collocation points.
+
+        A local law: the material stretches.  A global law (Gibbs): a fluid interface has no
+        material points and its parametrisation is a gauge; the measures use the isotropic
+        (conformal) gauge, the map of the reference sector onto the deformed sector of radius
+        R = tension / DeltaP_hat with lambda_s = lambda_phi everywhere:
+        tan(theta/2) = k tan(s0/2), lambda = R k (1 + t^2) / (1 + k^2 t^2), t = tan(s0/2), with k
+        fixed by the rim polar angle theta_rim = lambda_s^gauge L0 / R (lambda = 1 at the rim).
+        """
+        t = stage(v)
+        if "sigma_s" in interface.states:
+            return t.lambda_s, t.lambda_phi
+        radius = v.glob("tension") / v.glob("pressure")
+        half_rim = reference_length(rho(v.p)) / 2.0
+        k = ca.tan(v.glob("lambda_s") * half_rim / radius) / ca.tan(half_rim)
+        tt = ca.tan(v.s / 2.0)
+        iso = radius * k * (1.0 + tt ** 2) / (1.0 + (k * tt) ** 2)
+        return iso, iso
+
+    def anisotropy(v: StageView) -> Expression:  # a = lambda_s / lambda_phi - 1
+        ls, lp = measure_stretches(v)
+        return ls / lp - 1.0
+
+    def deviation(which: int, power: int) -> StageFunction:  # (lambda - 1)^power of lambda_s (0) or lambda_phi (1)
+        return lambda v: (measure_stretches(v)[which] - 1.0) ** power
+
+    def mean(e: EndView, name: str) -> Expression:  # uniform weight in s0 over [0, L0]
+        return e.integral(name) / reference_length(rho(e.p))
+
+    def spread(which: str) -> EndFunction:  # std = sqrt(<(l - 1)^2> - <l - 1>^2): shifted by 1, exact at the reference
+        return lambda e: ca.sqrt(ca.fmax(mean(e, f"{which}_deviation_squared") - mean(e, f"{which}_deviation") ** 2, 0.0))
+
     def first_integral(v: StageView) -> Expression:  # sigma_s sin psi = DP r / 2
         t = stage(v)
         sigma_s = t.sigma_s * ca.SX.ones(1, v.s.shape[1]) if t.sigma_s.shape[1] == 1 else t.sigma_s
@@ -253,7 +300,11 @@ def _shape_model(law_type: Type[Law], law: Law) -> BVPModel:
         left=lambda e: [e.at_left(name, deviation=True) for name in ("r", "z", "psi")],  # apex on the axis
         right=lambda e: [e.at_right("r", deviation=True)],  # r(L0) - sin L0 = r - rho = 0 at the rim
         equations=equations,
-        integrals={"area": ((2.0, np.pi), area), "volume": ((np.pi,), volume), "contour_length": contour_length},
+        integrals={"area": ((2.0, np.pi), area), "volume": ((np.pi,), volume), "contour_length": contour_length,
+                   # the anisotropy measures of paper Sec. 4.2 (Fig. anisotropy_area_stretch)
+                   "anisotropy": anisotropy,
+                   "lambda_s_deviation": deviation(0, 1), "lambda_s_deviation_squared": deviation(0, 2),
+                   "lambda_phi_deviation": deviation(1, 1), "lambda_phi_deviation_squared": deviation(1, 2)},
         extrema={"first_integral_error": ("max", first_integral), "min_tension": ("min", tensions)},
         observables={
             "area_stretch": area_stretch,
@@ -262,10 +313,14 @@ def _shape_model(law_type: Type[Law], law: Law) -> BVPModel:
             "apex_stress": interface.apex_stress,
             "contour_length": lambda e: e.integral("contour_length"),
             "apex_height": lambda e: e.at_right("z") - e.at_left("z"),
+            "anisotropy_mean": lambda e: mean(e, "anisotropy"),
         },
         diagnostics={
             "first_integral_error": lambda e: e.extremum("first_integral_error"),
             "min_tension": lambda e: e.extremum("min_tension"),
+            # sqrt is not differentiable at 0 (a sphere): diagnostics, never differentiated
+            "lambda_s_std": spread("lambda_s"),
+            "lambda_phi_std": spread("lambda_phi"),
         },
         description={
             "area_stretch": "lambda_A = A/A0",
@@ -276,6 +331,9 @@ def _shape_model(law_type: Type[Law], law: Law) -> BVPModel:
             "apex_height": "height of the apex above the capillary plane",
             "first_integral_error": "max |sigma_s sin psi - DeltaP_hat r| over the collocation points",
             "min_tension": "smallest tension at the collocation points (< 0: compression)",
+            "anisotropy_mean": "mean stretch anisotropy (1/L0) int_0^L0 (lambda_s/lambda_phi - 1) ds0",
+            "lambda_s_std": "standard deviation of lambda_s over s0 in [0, L0] (uniform weight)",
+            "lambda_phi_std": "standard deviation of lambda_phi over s0 in [0, L0] (uniform weight)",
         },
     )
 

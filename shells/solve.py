@@ -516,17 +516,17 @@ def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: fl
     names = ("pressure", "volume_stretch", "apex_stress")
     f0, jac = fine.evaluate(w0, theta_fine)
     lu = factorize_jacobian(jac, fine.linear_solver)
-    fine_outputs, slopes = None, None
+    fine_outputs, slopes, refined = None, None, None
     if not isinstance(lu, Exception):
         w1 = w0 + lu.solve(-f0)
         f1, w1_outputs = fine.residual_and_outputs(w1, theta_fine)  # no Jacobian needed here
         if np.all(np.isfinite(f1)) and np.max(np.abs(f1)) <= max(1e-2 * np.max(np.abs(f0)), 1e-9):
-            fine_outputs = w1_outputs
+            fine_outputs, refined = w1_outputs, (fine, w1)
             slopes = _sensitivity(fine, w0, theta_fine, lu, pressure_only=True)
     if fine_outputs is None:
         fine_sol = solve_discretised(fine, "area_stretch", area_stretch, w0, tol=1e-12, max_iter=20)
         if fine_sol.converged:
-            fine_outputs = fine_sol._outputs
+            fine_outputs, refined = fine_sol._outputs, (fine, fine_sol.w)
     if slopes is None:
         try:
             _, jac_coarse = discretised.evaluate(w, theta)
@@ -553,4 +553,6 @@ def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: fl
     errors["area_stretch"] = errors["pressure"] / abs(slope) if slope != 0 else float("inf")
     errors["curve"] = errors["pressure"] / float(np.hypot(1.0, slope))
     errors["outputs"] = coarse  # the outputs of w itself (apex stress, min tension, ...)
+    # the refined solution at the same area stretch (None if only the pressure-controlled one was found)
+    errors["refined"], errors["refined_outputs"] = refined, fine_outputs
     return errors

@@ -32,8 +32,8 @@ from analysis import (
 )
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-LEAF_MODULES = ("anisotropy", "critical", "stability", "scalings")
-STUDY_MODULES = ("paper",)
+LEAF_MODULES = ("anisotropy", "critical", "stability", "scalings", "maps")
+STUDY_MODULES = ("paper", "equilibrium", "sweeps")
 L0 = 1.3  # an undeformed contour length (units R0)
 
 
@@ -238,7 +238,7 @@ def test_saturation_point_of_a_curve_still_rising_and_with_gaps():
     cap = 1.0 + 0.2 * (area - 1.0)
     cap[7] = np.nan  # a failed point is ignored
     point = saturation_point(area, cap)
-    assert point.kind == "end" and point.value == pytest.approx(1.6) and point.area_stretch == 4.0
+    assert point.kind == "rising" and point.value == pytest.approx(1.6) and point.area_stretch == 4.0
     assert point.dagger == pytest.approx(1.0 + (0.95 * 1.6 - 1.0) / 0.2, abs=1e-12)
 
 
