@@ -17,6 +17,7 @@ from tqdm import tqdm
 
 import shells
 from continuation import SpecialKind
+from shells.laws import law_from_name
 
 OUT = pathlib.Path(__file__).parent / "out"
 
@@ -52,8 +53,34 @@ def branch(alpha, rho, stretch_max):
                     f"min P {float(ds.pressure.min()):.1e}, lambda_A,c {crit:.10f} +- {err:.1e} (limit {limit:.10f}), N max {int(ds.intervals.max())}")
 
 
+#: laws of the every-law suite (issue 8): a default-parameter instance of each at a given alpha
+LAWS = ("gibbs", "neo-hooke", "compressible-neo-hooke", "hooke", "nonlinear-hooke")
+
+
+def law_branch(name, alpha, rho, stretch_max=4.0):
+    """Trace one branch of any law; physical end, no compressed point, finite error estimates."""
+    law = law_from_name(name, alpha)
+    started = time.perf_counter()
+    tr = shells.trace(shells.Scene(law, rho), stretch_max=stretch_max)
+    ds = tr.dataset
+    min_tension = float(ds.min_tension.min())
+    bad_errors = int(np.count_nonzero(~np.isfinite(ds.error_estimate.values)))
+    wrong = min_tension < -1e-6 or float(ds.curve_error.max()) > 1e-6
+    ends = f"inflation {tr.inflation.stop_reason}, deflation {tr.deflation.stop_reason}"
+    physical = tr.deflation.stop_reason in ("event", "compression") and tr.inflation.stop_reason in ("parameter_bound", "event", "compression")
+    status = "WRONG" if wrong else ("converged" if physical and not bad_errors else f"stopped: {ends}")
+    crit = ds.attrs.get("critical_area_stretch", np.nan)
+    return status, (f"{ends}; {ds.sizes['point']} pts {time.perf_counter() - started:.1f}s, min tension {min_tension:.1e}, "
+                    f"max curve error {float(ds.curve_error.max()):.1e}, non-finite estimates {bad_errors}, "
+                    f"min P {float(ds.pressure.min()):.1e}, lambda_A,c {crit:.6g}, last label {tr.deflation.points[-1].label!r}")
+
+
 def main():
     cases = []
+    for name in LAWS:
+        for alpha in (1e-2, 1e-1, 1, 10, 1e2, 1e3):
+            for rho in (0.02, 0.1, 0.5, 0.95):
+                cases.append((f"{name} branch to 4 and down", (name, alpha, rho), law_branch))
     for alpha in (1e-3, 1e-2, 1e-1, 1, 10, 1e2, 1e3):
         for rho in (0.01, 0.02, 0.05, 0.5, 0.9):
             for area in (3.0, 10.0, 20.0):

@@ -167,6 +167,11 @@ class DroploonProblems:
             # branch ends where the smallest tension on the contour reaches zero
             "compression_onset": ("min_tension", 0.0),
         }
+        if not self.scene.model.local:
+            # a uniform tension sigma vanishes only where DeltaP_hat = sigma / R does, so
+            # pressure_low always ends the branch first; the compression event would only be
+            # located (expensively, in vain) at the singular tension-free state beyond it
+            del events["compression_onset"]
         functions = CollocationFunctions(bvp.kernel, intervals, "target", monitors, events, evaluator=bvp.block_evaluator)
         # static condensation of the collocation Jacobian for every (bordered) factorisation of
         # the engine: u is the BVP unknown vector, so J_u is the BVP Jacobian (same pattern)
@@ -416,7 +421,13 @@ class Trace:
 
 
 # ---------------------------------------------------------------------------- tracing
-def _options(settings: BranchSettings, direction: int, flat: float) -> ContinuationOptions:
+def stop_events(model, direction: int) -> frozenset:
+    """The events that end a branch of ``model`` in ``direction`` (only those the problem declares)."""
+    events = STOP_EVENTS[direction]
+    return events if model.local else events - {"compression_onset"}
+
+
+def _options(settings: BranchSettings, direction: int, flat: float, model) -> ContinuationOptions:
     targets = tuple(v for v in settings.stretch_values if (v - 1.0) * direction > 0)
     common: Dict[str, Any] = dict(
         ds=settings.ds,
@@ -427,7 +438,7 @@ def _options(settings: BranchSettings, direction: int, flat: float) -> Continuat
         locate=LocateSettings(step_tol=1e-9),
         fold_monitors=("pressure", "volume_stretch"),
         p_targets=targets,
-        stop_events=STOP_EVENTS[direction],
+        stop_events=stop_events(model, direction),
         adapt_every=settings.adapt_every,
         permc_spec="NATURAL",
     )
@@ -519,7 +530,7 @@ def _trace(scene: Scene, settings: BranchSettings, discretisation, progress) -> 
         if direction < 0 and not settings.deflate:
             continue
         controller = _MeshController(problems, settings, bar.update if bar else None)
-        options = _options(settings, direction, flat)
+        options = _options(settings, direction, flat, scene.model)
         branches[name] = continuation(
             problems.problem(len(start.nodes) - 1), u0, 1.0, options, theta=problems.theta(start), direction=direction,
             point_callback=controller.point_callback, adapt=controller.adapt, needs_adaptation=controller.needs_adaptation,
@@ -550,7 +561,7 @@ def continue_to(scene: Scene, control: str, target: float, discretisation: Discr
     settings = BranchSettings(stretch_max=stretch_max, tol=tol)
     problems = DroploonProblems(scene, base, settings.pressure_stop)
     start = Discretised(scene, base)
-    options = _options(settings, direction, scene.reference.flat_area_stretch)
+    options = _options(settings, direction, scene.reference.flat_area_stretch, scene.model)
     if control == "area_stretch":
         options = options.replace(p_targets=(float(target),), monitor_targets={}, stop_at_targets=True)
     elif control == "volume_stretch":

@@ -5,8 +5,10 @@ This is the *second method* kept in the test suite to check the collocation solv
 tension (paper Sec. 3.2, Eqs. shape_eqn_rz, shape_eqn_psi, shape_eqn_taus, written in the
 undeformed arclength s0 with ds/ds0 = lambda_s) from the apex to the rim with an explicit
 Runge-Kutta method (scipy's DOP853) and shoots on the apex stretch and the pressure, as the
-paper did, here with multiple shooting for robustness (see "Root finding").  It shares no numerical code with the collocation solver: it only uses the
-constitutive-law objects (``stress_expr`` / ``aux_values``) and the reference geometry.
+paper did, here with multiple shooting for robustness (see "Root finding").  It shares no
+code with the package: its laws (derived from the strain energies) and its reference cap are
+its own (``tests/reference_laws.py``); a shells law instance is read for its name and
+parameter values only.
 
 Non-dimensional units: R0 = 1, gamma0 = 1.  Reference shape r0 = sin s0, s0 in [0, L0],
 L0 = pi - arcsin(rho).  The physical unknowns of the shooting are the apex stretch lambda0
@@ -46,10 +48,10 @@ turned into one for ls by implicit differentiation of sigma_s(ls, lp),
     ls' = (sigma_s' - d(sigma_s)/d(lp) lp') / d(sigma_s)/d(ls),
     lp' = (ls cos psi - lp cos s0) / sin s0,
 
-with the partial derivatives obtained by complex-step differentiation of the law's plain
-arithmetic ``stress_expr`` (exact to rounding).  For the compressible neo-Hooke law the
-thickness stretch C33(D), D = det C = (ls lp)^2, is differentiated analytically from its
-defining equation ln(C33 D) = 2 g (1 - C33) (paper Eq. JC332): dC33/dD = -C33 / (D (1 + 2 g C33)).
+with the partial derivatives obtained by complex-step differentiation of the plain
+arithmetic tensions of ``tests/reference_laws.py`` (exact to rounding).  For the compressible neo-Hooke law the
+thickness stretch C33(D), D = ls lp, is differentiated analytically from its defining
+(stationarity) equation C33 - 1 + ln(D sqrt(C33))/g = 0: dC33/dD = -2 C33 / (D (2 g C33 + 1)).
 All these laws have d(sigma_s)/d(ls) > 0, so the inversion is regular.
 
 Apex series
@@ -126,10 +128,8 @@ from dataclasses import dataclass, field
 from typing import Callable, Optional
 
 import numpy as np
+from reference_laws import ReferenceCap, ReferenceLaw, cap_volume
 from scipy.integrate import solve_ivp
-
-from shells.geometry import ReferenceSector, sector_volume
-from shells.laws import CompressibleNeoHooke, Law
 
 __all__ = ["ShootingResult", "shoot_equilibrium", "sector_guess", "DEFAULT_APEX_OFFSET"]
 
@@ -190,43 +190,23 @@ class ShootingResult:
 
 # ============================================================================ constitutive law
 class _Constitutive:
-    """Scalar tensions and their partial derivatives (complex step) for a local law."""
+    """Scalar tensions and their partial derivatives (complex step) for a local law.
 
-    def __init__(self, law: Law):
+    The tensions are the second method's own (``tests/reference_laws.py``, derived from the
+    strain energies), not the package's ``stress_expr``.
+    """
+
+    def __init__(self, law):
         if not getattr(law, "local", True):
             raise TypeError(
                 f"{type(law).__name__} is not a local law: the Gibbs droploon is an exact "
                 "spherical sector, there is nothing to shoot"
             )
-        self.law = law
-        # plain Python floats: stress_expr then runs on Python (complex) scalars, fast
-        self.params = [float(p) for p in law.parameter_vector()]
-        if law.n_aux == 0:
-            self._aux = None
-        elif isinstance(law, CompressibleNeoHooke):
-            self._aux = self._c33
-        else:  # pragma: no cover - no such law yet
-            raise NotImplementedError(f"auxiliary unknowns of {type(law).__name__} are not supported")
-
-    def _c33(self, ls: float, lp: float, ls_c, lp_c):
-        """C33 at complex stretches, exact to first order in the imaginary part.
-
-        The real value comes from the law (Lambert W); the imaginary part is the analytic
-        derivative dC33/dD = -C33 / (D (1 + 2 g C33)) of ln(C33 D) = 2 g (1 - C33), D = det C.
-        """
-        c33 = float(self.law.aux_values(ls, lp)[0])
-        g = self.law.shear_to_lame
-        det_c = (ls * lp) ** 2
-        dc_dd = -c33 / (det_c * (1.0 + 2.0 * g * c33))
-        d_imag = ((ls_c * lp_c) ** 2).imag
-        return [complex(c33, dc_dd * d_imag)]
+        self.law = ReferenceLaw(law)
 
     def stress(self, ls: float, lp: float):
         """(sigma_s, sigma_phi) at real stretches."""
-        aux = None
-        if self._aux is not None:
-            aux = [float(self.law.aux_values(ls, lp)[0])]
-        ss, sp = self.law.stress_expr(ls, lp, self.params, aux)
+        ss, sp = self.law.tensions(ls, lp)
         return float(ss), float(sp)
 
     def tangent(self, ls: float, lp: float):
@@ -234,11 +214,11 @@ class _Constitutive:
         h = _CSTEP
         ls_c, lp_c = complex(ls, h), complex(lp, h)
         aux_1 = aux_2 = None
-        if self._aux is not None:
-            aux_1 = self._aux(ls, lp, ls_c, lp)
-            aux_2 = self._aux(ls, lp, ls, lp_c)
-        ss_1, sp_1 = self.law.stress_expr(ls_c, lp, self.params, aux_1)
-        ss_2, sp_2 = self.law.stress_expr(ls, lp_c, self.params, aux_2)
+        if self.law.needs_thickness:
+            aux_1 = self.law.thickness_complex(ls, lp, ls_c, lp)
+            aux_2 = self.law.thickness_complex(ls, lp, ls, lp_c)
+        ss_1, sp_1 = self.law.tensions(ls_c, lp, aux_1)
+        ss_2, sp_2 = self.law.tensions(ls, lp_c, aux_2)
         return (ss_1.real, sp_1.real, ss_1.imag / h, ss_2.imag / h, sp_1.imag / h, sp_2.imag / h)
 
 
@@ -287,7 +267,7 @@ class _ApexSeries:
 class _ShapeODE:
     """Right-hand side of the shape equations in the state y = (lp, w, ls, z, A, V)."""
 
-    def __init__(self, cons: _Constitutive, sector: ReferenceSector):
+    def __init__(self, cons: _Constitutive, sector: ReferenceCap):
         self.cons = cons
         self.sector = sector
 
@@ -336,10 +316,10 @@ class _MultipleShooter:
     bracketed groups only for M >= 2); see the module docstring.
     """
 
-    def __init__(self, law: Law, rho: float, rtol: float, atol: float, eps: float, segments: int,
+    def __init__(self, law, rho: float, rtol: float, atol: float, eps: float, segments: int,
                  max_nfev: int):
         self.cons = _Constitutive(law)
-        self.sector = ReferenceSector(rho)
+        self.sector = ReferenceCap(rho)
         self.ode = _ShapeODE(self.cons, self.sector)
         self.events = self.ode.events()
         self.rtol, self.atol, self.eps = float(rtol), float(atol), float(eps)
@@ -516,7 +496,7 @@ def _sector_shape(rho: float, area_stretch: float):
     R = lambda_A (1 + c) / sqrt(2 lambda_A (1 + c) - rho^2), c = sqrt(1 - rho^2), from
     2 pi R^2 (1 +- sqrt(1 - rho^2/R^2)) = lambda_A A0 ('+' iff R^2 <= lambda_A (1 + c)).
     """
-    sector = ReferenceSector(rho)
+    sector = ReferenceCap(rho)
     big = area_stretch * (1.0 + sector.cos_rim)
     if 2.0 * big - rho ** 2 <= 0.0:
         raise ValueError(f"area_stretch {area_stretch} is below that of the flat disc "
@@ -527,32 +507,32 @@ def _sector_shape(rho: float, area_stretch: float):
     return radius, (math.pi - angle if larger else angle), larger
 
 
-def sector_guess(law: Law, rho: float, area_stretch: float):
+def sector_guess(law, rho: float, area_stretch: float):
     """Spherical-sector approximation (lambda0, DeltaP_hat, V/V0) of the equilibrium.
 
     Sector of radius R through the rim with area lambda_A A0 (:func:`_sector_shape`), isotropic
-    tension sigma_sphere(lambda_A) (``law.sphere_tension_from_area``), DeltaP_hat = sigma / R;
+    tension sigma_sphere(lambda_A) (the reference law's), DeltaP_hat = sigma / R;
     apex stretch R Theta / L0 of the sector covered with uniform meridional stretch (Theta
     the rim angle), close to sqrt(lambda_A).
     """
-    sector = ReferenceSector(rho)
+    sector = ReferenceCap(rho)
     radius, theta_rim, larger = _sector_shape(sector.rho, area_stretch)
-    sigma = float(law.sphere_tension_from_area(area_stretch))
-    vol = float(sector_volume(radius, sector.rho, larger_than_hemisphere=larger)) / sector.volume
+    sigma = ReferenceLaw(law).sphere_tension(area_stretch)
+    vol = cap_volume(radius, sector.rho, larger) / sector.volume
     return radius * theta_rim / sector.length, sigma / radius, vol
 
 
-def _auto_segments(law: Law, rho: float, area_stretch: float, growth: float = 2.0) -> int:
+def _auto_segments(law, rho: float, area_stretch: float, growth: float = 2.0) -> int:
     """M = max(8, ceil(nu L0 / growth)) <= 64, nu^2 = d(sigma_s)/d(ls) / |sigma| at the sphere."""
     lam = math.sqrt(area_stretch)
     sigma, _, dss_dls, _, _, _ = _Constitutive(law).tangent(lam, lam)
     nu = math.sqrt(abs(dss_dls) / max(abs(sigma), 1e-12))
-    return int(min(64, max(8, math.ceil(nu * ReferenceSector(rho).length / growth))))
+    return int(min(64, max(8, math.ceil(nu * ReferenceCap(rho).length / growth))))
 
 
 def _sector_state(rho: float, area_stretch: float):
     """Guess state_at(s0) -> (lp, w, ls) of the sector with uniform meridional stretch."""
-    length = ReferenceSector(rho).length
+    length = ReferenceCap(rho).length
     radius, theta_rim, _ = _sector_shape(rho, area_stretch)
     w = theta_rim / length  # psi = theta = w s0
 
@@ -572,7 +552,7 @@ def _profile_state(result: "ShootingResult"):
 
 
 # ============================================================================ public API
-def shoot_equilibrium(law: Law, rho: float, area_stretch: float, *, rtol: float = 1e-12,
+def shoot_equilibrium(law, rho: float, area_stretch: float, *, rtol: float = 1e-12,
                       atol: float = 1e-13, guess=None, segments: Optional[int] = None,
                       apex_offset: float = DEFAULT_APEX_OFFSET,
                       max_nfev: int = 1_000_000) -> ShootingResult:
@@ -622,7 +602,7 @@ def shoot_equilibrium(law: Law, rho: float, area_stretch: float, *, rtol: float 
         a_g, p_g, _ = sector_guess(law, rho, area_stretch)
         x0 = shooter.vector(a_g, 2.0 * p_g, sector_state)
 
-    compressive = float(law.sphere_tension_from_area(area_stretch)) <= 0.0
+    compressive = ReferenceLaw(law).sphere_tension(area_stretch) <= 0.0
     # compressive states are not reference solutions: do not insist (see module docstring)
     x, res, ok, iters, msg = _newton(shooter, area_stretch, x0, maxiter=15 if compressive else 40)
     marching = 0
@@ -696,7 +676,7 @@ def shoot_equilibrium(law: Law, rho: float, area_stretch: float, *, rtol: float 
         volume = ends[0][5]
         rim_ls, rim_w = float(ends[0][2]), float(ends[0][1])
     eps = shooter.eps
-    law_ = law
+    law_ = ReferenceLaw(law)
 
     def profile(s0):
         s0 = np.atleast_1d(np.asarray(s0, dtype=float))
@@ -713,7 +693,7 @@ def shoot_equilibrium(law: Law, rho: float, area_stretch: float, *, rtol: float 
         if np.any(inner):
             y[:, inner] = series.state(s0[inner])
         lp, w, ls, z = y[0], y[1], y[2], y[3]
-        ss, sp = law_.stresses(ls, lp)
+        ss, sp = law_.tensions(ls, lp)
         return {"s0": s0, "r": lp * np.sin(s0), "z": z, "psi": s0 * w, "lambda_s": ls,
                 "lambda_phi": lp, "sigma_s": np.asarray(ss, dtype=float),
                 "sigma_phi": np.asarray(sp, dtype=float)}

@@ -10,13 +10,14 @@ import math
 import numpy as np
 import pytest
 
-from shells.geometry import ReferenceSector
 from shells.laws import CompressibleNeoHooke, Gibbs, Hooke, NeoHooke, NonlinearHooke
 
 try:  # tests/ on sys.path (pytest's default rootdir-relative import)
     import reference_shooting as rs
 except ImportError:  # pragma: no cover - tests/ imported as a package
     from tests import reference_shooting as rs
+import law_energies as energy
+from reference_laws import ReferenceCap, ReferenceLaw, cap_volume
 
 shoot_equilibrium = rs.shoot_equilibrium
 
@@ -44,8 +45,8 @@ def test_reference_state_is_the_unit_sphere(law, rho):
     assert abs(res.apex_stress - 1.0) < 1e-11
     assert abs(res.volume_stretch - 1.0) < 1e-11
     assert abs(res.rim_lambda_s - 1.0) < 1e-11
-    assert abs(res.rim_psi - ReferenceSector(rho).length) < 1e-11
-    s0 = np.linspace(0.0, ReferenceSector(rho).length, 201)
+    assert abs(res.rim_psi - ReferenceCap(rho).length) < 1e-11
+    s0 = np.linspace(0.0, ReferenceCap(rho).length, 201)
     prof = res.profile(s0)
     np.testing.assert_allclose(prof["r"], np.sin(s0), atol=1e-11)
     np.testing.assert_allclose(prof["z"], 1.0 - np.cos(s0), atol=1e-11)
@@ -67,7 +68,7 @@ def test_gibbs_is_rejected():
 def test_apex_series_satisfies_the_shape_equations(law):
     """The truncated series leaves a residual O(s0^3) in (lp', w', ls') (the O(s0) terms vanish)."""
     cons = rs._Constitutive(law)
-    ode = rs._ShapeODE(cons, ReferenceSector(0.5))
+    ode = rs._ShapeODE(cons, ReferenceCap(0.5))
     a, dp = 1.3, 2.7
     ser = rs._ApexSeries.build(cons, a, dp)
     errs = []
@@ -114,7 +115,7 @@ def test_first_integral_and_boundary_conditions(law, rho, lam):
     assert res.min_tension > 0.0
     tension_scale = max(1.0, abs(res.apex_stress))
     assert res.first_integral_error < 1e-10 * tension_scale
-    sector = ReferenceSector(rho)
+    sector = ReferenceCap(rho)
     s0 = np.linspace(0.0, sector.length, 20001)
     prof = res.profile(s0)
     assert abs(prof["r"][-1] - rho) < 1e-11
@@ -186,3 +187,66 @@ def test_deflated_state_is_independent_of_the_path():
     assert continued.converged and continued.marching_steps == 0, continued.message
     assert abs(continued.pressure / direct.pressure - 1.0) < 1e-10
     assert direct.min_tension > 0.0
+
+
+# ----------------------------------------------------------------------------- own laws and geometry
+STRETCH_PAIRS = [(1.0, 1.0), (1.3, 0.9), (0.95, 1.2), (2.5, 1.7), (1.1, 3.0)]
+
+
+@pytest.mark.parametrize("law", LOCAL_LAWS + [CompressibleNeoHooke(10.0, shear_to_lame=2.0), NonlinearHooke(3.0, poisson=-0.4),
+                                               Hooke(2.0, shear_ratio=0.7)], ids=_law_id)
+def test_reference_tensions_are_derivatives_of_the_energies(law):
+    """The hand-derived tensions of tests/reference_laws.py against the energies, differentiated numerically."""
+    ref = ReferenceLaw(law)
+    for ls, lp in STRETCH_PAIRS:
+        expected = energy.tensions(law, ls, lp)
+        got = [float(v) for v in ref.tensions(ls, lp)]
+        assert got == pytest.approx(expected, rel=1e-9, abs=1e-9), (ls, lp)
+
+
+def test_reference_thickness_stretch_solves_the_stationarity_condition():
+    g = 0.3
+    d = np.array([0.5, 0.9, 1.0, 1.7, 4.0])
+    c = ReferenceLaw(CompressibleNeoHooke(1.0, shear_to_lame=g)).thickness(d, np.ones_like(d))
+    assert np.max(np.abs(c - 1.0 + np.log(d * np.sqrt(c)) / g)) < 1e-14
+    assert np.allclose([energy.thickness_c33(g, x, 1.0) for x in d], c, rtol=1e-13)
+
+
+def test_second_method_does_not_use_the_package_law(monkeypatch):
+    """A wrong package law (neo-Hooke plus 0.3 G (ls - lp)^2) leaves the shooting solution unchanged."""
+    law = NeoHooke(2.0)
+    before = shoot_equilibrium(law, 0.5, 1.8)
+    original = NeoHooke.stress_expr
+
+    def wrong(self, ls, lp, params, aux=None):
+        ss, sp = original(self, ls, lp, params, aux)
+        extra = 0.3 * self.alpha / 3.0 * (ls - lp) ** 2
+        return ss + extra, sp + extra
+
+    monkeypatch.setattr(NeoHooke, "stress_expr", wrong)
+    after = shoot_equilibrium(law, 0.5, 1.8)
+    assert before.converged and after.converged
+    assert after.pressure == before.pressure and after.volume_stretch == before.volume_stretch
+
+
+@pytest.mark.parametrize("rho", [0.01, 0.3, 0.9])
+def test_reference_cap_against_quadrature(rho):
+    """A0 = 2 pi int_0^L0 sin s0 ds0 and V0 = pi int r0^2 dz0, by Gauss-Legendre quadrature."""
+    cap = ReferenceCap(rho)
+    x, w = np.polynomial.legendre.leggauss(60)
+    s0 = 0.5 * cap.length * (x + 1.0)
+    w = 0.5 * cap.length * w
+    assert np.sum(w * 2.0 * np.pi * np.sin(s0)) == pytest.approx(cap.area, rel=1e-13)
+    assert np.sum(w * np.pi * np.sin(s0) ** 2 * np.sin(s0)) == pytest.approx(cap.volume, rel=1e-13)
+    assert math.sin(cap.length) == pytest.approx(rho, rel=1e-13)
+    # the unit sphere through the rim, larger side: the reference volume again
+    assert cap_volume(1.0, rho, larger=True) == pytest.approx(cap.volume, rel=1e-13)
+
+
+def test_package_geometry_agrees_with_the_second_method():
+    from shells.geometry import ReferenceSector
+
+    for rho in (0.05, 0.5, 0.95):
+        ours, pkg = ReferenceCap(rho), ReferenceSector(rho)
+        for name in ("length", "area", "volume", "cos_rim", "flat_area_stretch"):
+            assert getattr(pkg, name) == pytest.approx(getattr(ours, name), rel=1e-14), name

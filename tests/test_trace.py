@@ -35,8 +35,9 @@ def test_paper_branches_reach_inflation_target_and_critical_stretch(paper_branch
     # the error estimate stays within tolerance along the whole branch (as the distance from the
     # refined curve: near the critical stretch the branch is steep in (lambda_A, DeltaP_hat))
     assert float(ds.curve_error.max()) <= ds.attrs["tolerance_pressure_error"]
-    steep = np.abs(ds.pressure_volume_slope.values) > 0  # all points have a finite slope
-    assert np.all(np.isfinite(ds.error_estimate.values[steep]))
+    # every point has an error estimate and a pressure-volume slope (+-inf at a volume fold, never nan)
+    assert np.all(np.isfinite(ds.error_estimate.values))
+    assert not np.any(np.isnan(ds.pressure_volume_slope.values))
     crit, crit_err = ds.attrs["critical_area_stretch"], ds.attrs["critical_area_stretch_error"]
     assert crit_err <= 1e-6
     assert crit < float(ds.area_stretch.min())
@@ -161,7 +162,12 @@ def test_a_branch_that_cannot_go_on_stops_with_a_reason():
     # Hooke with alpha < 1/2 has no critical stretch: deflation ends at the flat-disc bound or fails cleanly
     tr = shells.trace(shells.Scene(shells.Hooke(alpha=0.3), 0.5), stretch_max=1.5, max_steps=400)
     assert str(tr.deflation.stop_reason) in {"parameter_bound", "step_too_small", "max_steps", "event"}
-    assert "critical_note" in tr.dataset.attrs
+    attrs = tr.dataset.attrs
+    if np.isnan(attrs["critical_area_stretch"]):  # no critical stretch: the note says why, with the stop reason
+        assert str(tr.deflation.stop_reason) in attrs["critical_note"] or "compression" in attrs["critical_note"]
+    else:  # a critical stretch is only reported from points at positive pressure above it
+        assert attrs["critical_area_stretch"] < float(tr.dataset.area_stretch.min())
+        assert float(tr.dataset.pressure.min()) > 0
 
 
 def test_a_failing_corrector_shrinks_the_step_and_recovers():
