@@ -384,6 +384,13 @@ class Trace:
         bad = int(np.count_nonzero(~np.isfinite(errors)))
         if bad:
             out.append(f"{bad} point(s) have no finite error estimate (the refined solve failed there)")
+        tol = ds.attrs.get("tolerance_pressure_error", np.nan)
+        curve = np.nan_to_num(ds["curve_error"], nan=0.0)
+        over = np.flatnonzero(curve > tol)
+        if over.size:
+            labels = [str(ds["special"][i]) or f"lambda_A={float(ds['area_stretch'][i]):.6g}" for i in over[:3]]
+            out.append(f"{over.size} point(s) miss the tolerance {tol:g} (worst error estimate {float(curve.max()):.1e}, at "
+                       + ", ".join(labels) + "): refine with a smaller tol or a finer discretisation")
         if "compression_note" in ds.attrs:
             out.append(ds.attrs["compression_note"])
         return out

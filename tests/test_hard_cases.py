@@ -8,6 +8,7 @@ import pytest
 import scipy.sparse.linalg as spla
 
 import shells
+from continuation import SpecialKind
 
 
 def condition_estimate(discretised, w, theta):
@@ -115,3 +116,48 @@ def test_stretch_below_the_critical_stretch_fails_with_a_named_reason():
     for alpha, area in [(10.0, 0.9), (1.0, 0.6), (1e3, 0.998)]:
         with pytest.raises(shells.ConvergenceError, match="critical stretch"):
             shells.solve(shells.Scene(shells.NeoHooke(alpha=alpha), 0.5), area_stretch=area)
+
+
+# --- every law at the corners of (alpha, rho) (the whole grid: benchmarks/hard_cases.py) ---------
+EVERY_LAW = ("gibbs", "neo-hooke", "compressible-neo-hooke", "hooke", "nonlinear-hooke")
+#: measured gaps, reported by Trace.warnings() and in the issue notes (not hidden)
+KNOWN_GAPS = {
+    ("neo-hooke", 1e-2, 0.02): "the 2N error-estimate solve fails at the 7 points with DeltaP_hat < 1e-5 "
+                               "(lambda_A within 1.4e-7 of the critical stretch 0.149215): no error estimate there",
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", EVERY_LAW)
+@pytest.mark.parametrize("alpha", [1e-2, 10.0])
+@pytest.mark.parametrize("rho", [0.02, 0.95])
+def test_every_law_ends_where_its_physics_ends(name, alpha, rho, request):
+    """Inflation to 2 and deflation to a physical end: DeltaP_hat -> 0, compression onset, or the flat disc."""
+    from shells.laws import law_from_name
+
+    if (name, alpha, rho) in KNOWN_GAPS:  # strict: the day it passes, the gap is closed and this must go
+        request.node.add_marker(pytest.mark.xfail(strict=True, reason=KNOWN_GAPS[(name, alpha, rho)]))
+
+    scene = shells.Scene(law_from_name(name, alpha), rho)
+    tr = shells.trace(scene, stretch_max=2.0)
+    ds = tr.dataset
+    assert tr.inflation.stop_reason == "parameter_bound"
+    last = tr.deflation.points[-1]
+    ends = {"pressure_low", "apex_stress_low", "compression_onset"}
+    flat = str(tr.deflation.stop_reason) == "parameter_bound" and last.p <= 1.001 * scene.reference.flat_area_stretch
+    assert flat or any(last.is_special(SpecialKind.EVENT, e) for e in ends), tr.deflation.stop_message
+    # never a compressed state stored, never a negative pressure, every point with an error estimate
+    assert float(ds.min_tension.min()) >= -1e-6
+    assert float(ds.pressure.min()) > 0.0
+    assert np.all(np.isfinite(ds.error_estimate.values))
+    # the tolerance is met, or the miss is reported
+    tol = ds.attrs["tolerance_pressure_error"]
+    if float(ds.curve_error.max()) > tol:
+        assert any("miss the tolerance" in w for w in tr.warnings())
+    # a critical stretch only from a branch that reached DeltaP_hat -> 0, above every stored point
+    crit = ds.attrs["critical_area_stretch"]
+    if last.is_special(SpecialKind.EVENT, "pressure_low"):
+        error = ds.attrs["critical_area_stretch_error"]
+        assert crit < float(ds.area_stretch.min()) + error and error < 1e-6
+    else:
+        assert np.isnan(crit)
