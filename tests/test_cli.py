@@ -25,6 +25,19 @@ def test_solve_command(capsys):
     assert "DeltaP_hat=2.8605797" in capsys.readouterr().out
 
 
+def test_solve_writes_the_profile_it_reports(tmp_path, capsys):
+    import shells
+
+    out = tmp_path / "profile.nc"
+    assert main(["solve", "--alpha", "10", "--rho", "0.5", "--area-stretch", "2", "--out", str(out)]) == 0
+    assert str(out) in capsys.readouterr().out
+    with xr.open_dataset(out) as ds:
+        sol = shells.solve(shells.Scene(shells.NeoHooke(alpha=10), 0.5), area_stretch=2.0)
+        assert ds.sizes["s0"] == sol.profile.sizes["s0"]
+        assert float(abs(ds.r - sol.profile.r).max()) < 1e-12
+        assert abs(float(ds.r[-1]) - 0.5) < 1e-12  # the rim sits on the capillary
+
+
 @pytest.mark.parametrize(
     "argv,message",
     [
