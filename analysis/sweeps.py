@@ -126,6 +126,8 @@ def _run_branch(task: dict) -> dict:
                               tol=task["tol"], **task["settings"])
         ds = result.dataset
         _extract(ds, values, out)
+        if task.get("keep_dataset"):
+            out["dataset"] = ds
         incomplete = result.incomplete_ends()
         out["status"] = "incomplete" if incomplete else "done"
         out["reason"] = "; ".join(f"{name} stopped short: {why}" for name, why in incomplete.items())
@@ -280,6 +282,7 @@ def sweep(
     out=None,
     progress: bool = True,
     retry_failed: bool = False,
+    branches: Optional[dict] = None,
     **trace_settings,
 ) -> xr.Dataset:
     """Trace independent branches over (alpha, Rn/R0) and collect them on the exact stretch values.
@@ -311,6 +314,9 @@ def sweep(
         Show a progress bar (tqdm) over the branches.
     retry_failed : bool
         When resuming, compute the failed and incomplete branches again.
+    branches : dict, optional
+        If given, receives the traced branch datasets, {(alpha, rho): dataset} (of the branches
+        computed in this call; resumed ones are not traced again), e.g. to draw them.
     **trace_settings
         Further ``shells.trace`` settings (ds_max, max_intervals, ...), the same for every branch.
 
@@ -359,16 +365,16 @@ def sweep(
         store.load(stored)
     redo = ("pending", "failed", "incomplete") if retry_failed else ("pending",)
     tasks = [{"alpha": a, "capillary_ratio": r, "law": law_key, "stretch_values": values.tolist(), "stretch_max": stretch_max,
-              "deflate": bool(deflate), "tol": float(tol), "settings": settings}
+              "deflate": bool(deflate), "tol": float(tol), "settings": settings, "keep_dataset": branches is not None}
              for a in alphas for r in rhos if store.status(a, r) in redo]
     if tasks:
-        _run(tasks, store, executor, workers, progress)
+        _run(tasks, store, executor, workers, progress, branches)
     elif path is not None and not path.exists():
         store.write()
     return store.dataset()
 
 
-def _run(tasks: List[dict], store: _Store, executor, workers, progress: bool) -> None:
+def _run(tasks: List[dict], store: _Store, executor, workers, progress: bool, branches: Optional[dict] = None) -> None:
     pool, owned = _executor(executor, min(workers or os.cpu_count() or 1, len(tasks)) if executor is None else workers)
     bar = None
     try:
@@ -384,6 +390,9 @@ def _run(tasks: List[dict], store: _Store, executor, workers, progress: bool) ->
             except Exception as exc:  # the worker died (e.g. a broken process pool): this branch failed
                 result = {"alpha": task["alpha"], "capillary_ratio": task["capillary_ratio"], "points": {}, "branch": {},
                           "status": "failed", "reason": f"worker failed: {type(exc).__name__}: {exc}"}
+            dataset = result.pop("dataset", None)
+            if branches is not None and dataset is not None:
+                branches[(task["alpha"], task["capillary_ratio"])] = dataset
             store.add(result)
             store.write()
             if bar is not None:
