@@ -186,8 +186,8 @@ FULL = Grids(
 """the figures as published (``droploon figures``)"""
 QUICK = Grids(
     name="quick", alphas=(0.1, 10.0), rhos=(0.5, 0.9), branch_stretch_max=3.0, sphere_points=200, sphere_alphas=40,
-    map_rhos=(0.1, 0.5, 0.9), map_stretches=(0.35, 0.6, 0.8, 0.95, 1.1, 1.5, 2.0, 3.0),
-    zone_rhos=(0.1, 0.5, 0.9), zone_stretches=_round(np.geomspace(1.05, 15.0, 10)), zone_stretch_max=15.0,
+    map_rhos=(0.5, 0.9), map_stretches=(0.35, 0.6, 0.8, 0.95, 1.1, 1.5, 2.0, 3.0),
+    zone_rhos=(0.1, 0.5, 0.9), zone_stretches=_round(np.geomspace(1.05, 10.0, 8)), zone_stretch_max=10.0,
 )
 """coarse grids (``droploon figures --quick``, the tests)"""
 
@@ -218,8 +218,8 @@ class PaperData:
         self.grids = grids
         self._workers = workers
         self._executor = executor
-        self._owned = None
-        self._threads = None
+        self._owned: Any = None
+        self._threads: Any = None
         self._futures: Dict[str, Any] = {}
         self.elapsed: Dict[str, float] = {}
         """wall time of each shared computation (s)"""
@@ -552,11 +552,12 @@ def fig9_data(sweep: xr.Dataset, alpha: float = 10.0) -> xr.Dataset:
     return data
 
 
-def fig10_data(sweep: xr.Dataset) -> xr.Dataset:
+def fig10_data(sweep: xr.Dataset, fine: int = 200) -> xr.Dataset:
     """Fig. 10: |1 - DeltaP_S/DeltaP| of the sphere law from exact solves at the grid points of a neo-Hookean sweep.
 
     :func:`analysis.sphere_error_map`: masked below each branch's own critical stretch; the
-    sector isolines |1 - f|; ``pressure`` and ``sphere_pressure`` kept for checking.
+    sector isolines |1 - f| (``sector_error`` on the grid, ``sector_error_fine`` on ``fine`` x
+    ``fine`` points for drawing them); ``pressure`` and ``sphere_pressure`` kept for checking.
     """
     import shells
     from shells import analytic
@@ -568,6 +569,17 @@ def fig10_data(sweep: xr.Dataset) -> xr.Dataset:
     data["sphere_critical_area_stretch"] = ("alpha", np.array(critical, dtype=float), {"long_name": "lambda_A,c of the sphere"})
     data["flat_disc_area_stretch"] = ("capillary_ratio", analytic.flat_disc_area_stretch(sweep.capillary_ratio.values),
                                       {"long_name": "lambda_A of the flat disc (the sector formula needs more)"})
+    fine_r = np.linspace(float(sweep.capillary_ratio.min()), float(sweep.capillary_ratio.max()), fine)
+    fine_a = np.linspace(float(sweep.area_stretch.min()), float(sweep.area_stretch.max()), fine)
+    rr, aa = np.meshgrid(fine_r, fine_a, indexing="ij")
+    above = aa > analytic.flat_disc_area_stretch(rr)
+    iso = np.full(rr.shape, np.nan)
+    with np.errstate(all="ignore"):
+        iso[above] = np.abs(1.0 - analytic.geometric_correction(rr[above], aa[above]))
+    data["sector_error_fine"] = (("fine_capillary_ratio", "fine_area_stretch"), iso,
+                                 {"long_name": "|1 - f| of the spherical-sector correction on a fine grid (the isolines)"})
+    data = data.assign_coords(fine_capillary_ratio=("fine_capillary_ratio", fine_r, {"long_name": "Rn/R0"}),
+                              fine_area_stretch=("fine_area_stretch", fine_a, {"long_name": "lambda_A"}))
     data.attrs.update(_attrs("fig10", model="neo-hooke", source="exact solves at the grid points (analysis.sweep stretch_values)"))
     return data
 

@@ -183,14 +183,22 @@ def cmd_trace(args) -> int:
 
 
 def cmd_figures(args) -> int:
+    import sys
+    import time
+
     from figures.paper import FIGURES, all_figures
 
-    only = args.only.split(",") if args.only else None
+    only = [name.strip() for name in args.only.split(",") if name.strip()] if args.only else None
     unknown = sorted(set(only or ()) - set(FIGURES))
     if unknown:
         raise ValueError(f"unknown figure(s) {unknown}; choose from {list(FIGURES)}")
-    for path in all_figures(args.out, only=only):
-        print(f"wrote {path}")
+    timings: dict = {}
+    started = time.perf_counter()
+    paths = all_figures(args.out, only=only, quick=args.quick, workers=args.workers, timings=timings)
+    for path in paths:
+        print(f"wrote {path} (and {path.with_suffix('.pdf').name}, {path.with_suffix('.nc').name})")
+    print("wall time (s): " + ", ".join(f"{k} {v:.1f}" for k, v in timings.items()) + f"; total {time.perf_counter() - started:.1f}",
+          file=sys.stderr)
     return 0
 
 
@@ -391,9 +399,11 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--out", type=_output_path, default="map.png", help="output PNG (default: map.png)")
     m.set_defaults(func=cmd_map)
 
-    f = sub.add_parser("figures", help="regenerate the paper's figures from the package (PNG, and the data of each as netCDF beside it)")
+    f = sub.add_parser("figures", help="regenerate the paper's figures from the package (PNG and PDF, and the data of each as netCDF beside it)")
     f.add_argument("--out", default="figures", help="output directory (default: figures)")
-    f.add_argument("--only", help="comma-separated subset, e.g. fig3,fig6 (default: all)")
+    f.add_argument("--only", help="comma-separated subset, e.g. fig6,fig9 (default: all of fig3 ... fig10)")
+    f.add_argument("--quick", action="store_true", help="coarse grids and fewer parameters (under 30 s; for checking, not for print)")
+    f.add_argument("--workers", type=_workers, default=None, help="processes for the branches (default: 2, or fewer CPUs)")
     f.set_defaults(func=cmd_figures)
     return parser
 

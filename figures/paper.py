@@ -18,7 +18,7 @@ import numpy as np
 from matplotlib.collections import LineCollection
 from matplotlib.colors import LogNorm, TwoSlopeNorm
 from matplotlib.lines import Line2D
-from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+from matplotlib.ticker import FixedLocator, FuncFormatter, LogLocator, NullFormatter
 
 from analysis.paper import ALPHAS, FIGURE_DATA, FULL, QUICK, RHOS, PaperData
 
@@ -104,7 +104,8 @@ def fig3(data, path=None):
         ax.set(title=rf"$\alpha$ = {alpha:g}", xlabel=AREA_LABEL, xlim=(grid[0], grid[-1]), ylim=(0, 1.1 * top))
         ax.grid(alpha=0.3)
     np.atleast_1d(axes)[0].set_ylabel(PRESSURE_LABEL)
-    np.atleast_1d(axes)[0].legend(loc="upper right")
+    handles, labels = np.atleast_1d(axes)[-1].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), frameon=False)
     return _save(fig, data, path)
 
 
@@ -140,8 +141,15 @@ def fig4(data, path=None):
             _plain_log(ax, "y")
     axes[0].set_ylim(0, 1.02)
     axes[1].axhline(1.0, color="0.6", lw=0.6)
-    axes[1].annotate("Gibbs: exp(1/(2α) ...)\nleaves the frame", xy=(0.02, 0.04), xycoords="axes fraction", fontsize=6, color="tab:blue")
-    axes[0].legend(loc="lower right")
+    axes[1].text(0.03, 0.04, r"Gibbs: $\lambda_{A,m} = e^{2 - 1/\alpha}$" "\n" r"($10^{-43}$ at $\alpha$ = 0.01)", transform=axes[1].transAxes,
+                 fontsize=6, color="tab:blue")
+    gibbs = data.max_pressure.sel(model="gibbs").values
+    axes[2].text(0.03, 0.96, rf"Gibbs: {np.nanmax(gibbs):.1e} at $\alpha$ = {alphas[int(np.nanargmax(gibbs))]:g}", transform=axes[2].transAxes,
+                 fontsize=6, color="tab:blue", va="top")
+    for ax, tag in zip(axes, "abc"):
+        ax.set_title(f"({tag})", loc="left")
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), frameon=False)
     return _save(fig, data, path)
 
 
@@ -151,8 +159,7 @@ def fig5(data, path=None):
     rhos, areas = data.capillary_ratio.values, data.area_stretch.values
     ratio = data.stretch_ratio.values
     finite = ratio[np.isfinite(ratio)]
-    spread = max(float(np.max(np.abs(finite - 1.0))), 1e-3)
-    norm = TwoSlopeNorm(vcenter=1.0, vmin=1.0 - spread, vmax=1.0 + spread)
+    norm = TwoSlopeNorm(vcenter=1.0, vmin=min(float(finite.min()), 0.999), vmax=max(float(finite.max()), 1.001))
     fig, axes = plt.subplots(len(rhos), len(areas), figsize=(COLUMN_WIDTH * 1.4, COLUMN_WIDTH * 1.55), sharex=True, sharey=True,
                              constrained_layout=True, squeeze=False)
     zmax = float(np.nanmax(data.z.values))
@@ -167,7 +174,7 @@ def fig5(data, path=None):
             for sign in (1.0, -1.0):
                 pts = np.column_stack([sign * r, z])
                 segs = np.stack([pts[:-1], pts[1:]], axis=1)
-                line = LineCollection(segs, cmap="coolwarm", norm=norm, linewidths=2.0)
+                line = LineCollection(segs, cmap="coolwarm", norm=norm, linewidths=2.4)
                 line.set_array(0.5 * (q[:-1] + q[1:]))
                 ax.add_collection(line)
             rim = z[-1]
@@ -207,7 +214,7 @@ def fig6(data, path=None):
             ax.plot(area[pick], pressure[pick], "o", ms=2.5, mfc="none", color=alpha_colour(alpha), mew=0.7)
             top = float(np.nanmax(pressure))
             ax.set_ylim(0, 1.15 * top)
-            ax.set_xlim(0, float(np.nanmax(area)) * 1.02)
+            ax.set_xlim(0.95 * float(np.nanmin(area)), float(np.nanmax(area)) * 1.02)
             ax.grid(alpha=0.3)
             ax.text(0.97, 0.06, rf"$\alpha$ = {alpha:g}, $R_n/R_0$ = {rho:g}", transform=ax.transAxes, ha="right", fontsize=6.5)
             if i == len(rhos) - 1:
@@ -218,7 +225,7 @@ def fig6(data, path=None):
                Line2D([], [], color="0.2", ls="--", label="shape equations, unstable under pressure control"),
                Line2D([], [], color="tab:red", label="spherical sector, Eq. (PressureDefNeedle)"),
                Line2D([], [], color="0.6", label="sphere, Table 1")]
-    fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=6.5, frameon=False)
+    fig.legend(handles=handles, loc="outside lower center", ncol=2, fontsize=6.5, frameon=False)
     return _save(fig, data, path)
 
 
@@ -244,7 +251,7 @@ def fig7(data, path=None):
               "c": (r"std$_s(\lambda_s)$", "(c)"), "d": (r"std$_s(\lambda_\phi)$", "(d)")}
     for key, ax in panels.items():
         ax.set(xlabel=AREA_LABEL, ylabel=labels[key][0])
-        ax.text(0.02, 0.95, labels[key][1], transform=ax.transAxes, va="top")
+        ax.set_title(labels[key][1], loc="left")
         ax.axhline(0, color="0.6", lw=0.5)
         ax.grid(alpha=0.3)
     small, large = [a for a in alphas if a <= 0.5], [a for a in alphas if a > 0.5]
@@ -286,7 +293,7 @@ def fig8(data, path=None):
               (ax_an, r"$|\lambda_s/\lambda_\phi - 1|$", "(d)"))
     for ax, ylabel, tag in titles:
         ax.set(xlabel=r"$s_0/L_0$", ylabel=ylabel, xlim=(0, 1.02))
-        ax.text(0.02, 0.95, tag, transform=ax.transAxes, va="top")
+        ax.set_title(tag, loc="left")
         ax.grid(alpha=0.3)
     ax_arc.plot([0, 1], [0, 1], color="0.6", lw=0.5)
     handles = [Line2D([], [], color=rho_colour(r), label=rf"$R_n/R_0$ = {r:g}: " + ", ".join(
@@ -296,7 +303,7 @@ def fig8(data, path=None):
                               r"$\lambda_A = 5\,\lambda_A^\dagger \gg \lambda_A^\dagger$"))]
     handles += [Line2D([], [], marker="o", color="0.3", ls="none", label=r"$s_0^*$ (from the rim)"),
                 Line2D([], [], marker="D", color="tab:red", ls="none", label=r"$1.47\,(R_n/R_0)^{-1/3}$")]
-    ax_s.legend(handles=handles, loc="upper left", fontsize=6)
+    fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=6, frameon=False)
     fig.suptitle(r"$\alpha$ = " + f"{data.attrs['alpha']:g}; " + r"$\lambda_A^\dagger$ = " + ", ".join(
         f"{d:.3g}" for d in data.dagger_area_stretch.values) + r" for $R_n/R_0$ = " + ", ".join(
         f"{r:g}" for r in data.capillary_ratio.values), fontsize=7)
@@ -321,9 +328,9 @@ def fig9(data, path=None):
             ax_c.plot([dagger], [np.interp(dagger, areas[ok], sel.lambda_s_cap.values[ok])], **{**CRITICAL_MARKER, "color": colour,
                                                                                               "mec": "black", "mew": 0.5})
     ax_a.axhline(0.5, color="k", ls="--", lw=0.8)
-    ax_a.text(0.98, 0.5, r"$s_0^* = R_n/2$", transform=ax_a.get_yaxis_transform(), ha="right", va="bottom", fontsize=6.5)
-    ax_a.set(xlabel=AREA_LABEL, ylabel=r"$s_0^*/R_n$", xscale="log", ylim=(0, None))
-    ax_a.legend(title=RHO_LABEL, ncol=2, loc="lower right", fontsize=6, title_fontsize=6.5)
+    ax_a.text(0.98, 0.49, r"paper's bound $s_0^* \leq R_n/2$", transform=ax_a.get_yaxis_transform(), ha="right", va="top", fontsize=6.5)
+    ax_a.set(xlabel=AREA_LABEL, ylabel=r"$s_0^*/R_n$", xscale="log", ylim=(0, 0.6))
+    ax_a.legend(title=RHO_LABEL, ncol=4, loc="lower left", fontsize=6, title_fontsize=6.5)
     sat = data.lambda_s_cap_saturation.values
     ax_b.plot(rhos, sat, "o", color="black", mfc="none", label=r"largest $\lambda_s^{cap}$ (shape equations)")
     fine = np.geomspace(rhos.min(), rhos.max(), 50)
@@ -336,12 +343,15 @@ def fig9(data, path=None):
     ax_b.legend(loc="upper right")
     ax_c.set(xlabel=AREA_LABEL, ylabel=r"$\lambda_s^{cap}$", xscale="log")
     ax_c.plot([], [], **{**CRITICAL_MARKER, "color": "white", "mec": "black", "mew": 0.5},
-              label=rf"$\lambda_A^\dagger$ ({data.attrs['saturation_fraction']:g} of the saturation)")
-    ax_c.legend(loc="upper left")
+              label=rf"$\lambda_A^\dagger$: {data.attrs['saturation_fraction']:g} of the saturation")
+    ax_c.legend(loc="lower right")
     for ax in (ax_a, ax_b, ax_c):
         _plain_log(ax, "x")
-        ax.grid(alpha=0.3, which="both")
-    _plain_log(ax_b, "y")
+        ax.grid(alpha=0.3)
+    ticks = [t for t in (1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0) if np.nanmin(sat) * 0.9 <= t <= np.nanmax(sat) * 1.1]
+    ax_b.yaxis.set_major_locator(FixedLocator(ticks))
+    ax_b.yaxis.set_major_formatter(PLAIN)
+    ax_b.yaxis.set_minor_formatter(NullFormatter())
     # (d) the Q map: colour = full solutions, black lines = the paper's interpolated regime formulas
     q = data.Q.transpose("capillary_ratio", "area_stretch").values
     paper = data.paper_q_interpolated.transpose("capillary_ratio", "area_stretch").values
@@ -355,12 +365,12 @@ def fig9(data, path=None):
     fig.colorbar(cf, ax=ax_d, label=r"$Q$ (shape equations)")
     ax_d.set(xlabel=AREA_LABEL, ylabel=RHO_LABEL, xscale="log", xlim=(areas.min(), areas.max()))
     _plain_log(ax_d, "x")
-    ax_d.legend(handles=[Line2D([], [], color="black", lw=0.7, label="paper, Eqs. (QLargeLambda), (anisotropyQuantifier) blended"),
-                         Line2D([], [], color="white", mec="black", marker="D", ms=3, lw=0.8, label=r"$\lambda_A^\dagger$ (computed)"),
-                         Line2D([], [], color="tab:red", ls=":", label=r"paper $\lambda_A^\dagger = (1.47 (R_n/R_0)^{-1/3})^{3/2}$")],
-                loc="lower left", fontsize=5.5, framealpha=0.9)
+    fig.legend(handles=[Line2D([], [], color="black", lw=0.7, label="(d) paper's Q: Eqs. (QLargeLambda), (anisotropyQuantifier) blended"),
+                        Line2D([], [], color="white", mec="black", marker="D", ms=3, lw=0.8, label=r"(c, d) $\lambda_A^\dagger$ (computed)"),
+                        Line2D([], [], color="tab:red", ls=":", label=r"(d) paper's $\lambda_A^\dagger = (1.47 (R_n/R_0)^{-1/3})^{3/2}$")],
+               loc="outside lower center", ncol=3, fontsize=6, frameon=False)
     for ax, tag in zip((ax_a, ax_b, ax_c, ax_d), "abcd"):
-        ax.text(0.02, 0.97, f"({tag})", transform=ax.transAxes, va="top", color="black" if tag != "d" else "white")
+        ax.set_title(f"({tag})", loc="left")
     return _save(fig, data, path)
 
 
@@ -370,17 +380,19 @@ def fig10(data, path=None):
     alphas, rhos, areas = data.alpha.values, data.capillary_ratio.values, data.area_stretch.values
     fig, axes = plt.subplots(1, len(alphas), figsize=(PAGE_WIDTH, 2.3), constrained_layout=True, sharey=True, squeeze=False)
     axes = axes[0]
-    iso = data.sector_error.transpose("capillary_ratio", "area_stretch").values
+    iso = data.sector_error_fine.transpose("fine_capillary_ratio", "fine_area_stretch").values
+    fine_r, fine_a = data.fine_capillary_ratio.values, data.fine_area_stretch.values
     norm = LogNorm(vmin=1e-4, vmax=1.0)
     mesh = None
     for k, (ax, alpha) in enumerate(zip(axes, alphas)):
         error = data.sphere_error.isel(alpha=k).transpose("capillary_ratio", "area_stretch").values
         critical = data.critical_area_stretch.isel(alpha=k).values
-        ax.set_facecolor("white")
-        ax.fill_betweenx(rhos, areas.min(), critical, color="0.7", lw=0, step=None)
+        ax.set_facecolor("white")  # white: no solution (none in these grids)
         mesh = ax.pcolormesh(areas, rhos, np.ma.masked_invalid(np.clip(error, 1e-4, 1.0)), norm=norm, cmap="magma_r", shading="nearest")
-        ax.plot(critical, rhos, color="0.3", lw=0.8)
-        cs = ax.contour(areas, rhos, iso, levels=[0.001, 0.01, 0.1], colors="tab:cyan", linewidths=0.8)
+        ok = np.isfinite(critical)
+        ax.fill_betweenx(rhos[ok], areas.min() - 1, critical[ok], color="0.72", lw=0, zorder=2)
+        ax.plot(critical[ok], rhos[ok], color="0.3", lw=0.8, zorder=3)
+        cs = ax.contour(fine_a, fine_r, iso, levels=[0.001, 0.01, 0.1], colors="tab:cyan", linewidths=0.8, zorder=4)
         ax.clabel(cs, fmt={0.001: "0.1%", 0.01: "1%", 0.1: "10%"}, fontsize=5.5)
         ax.set(title=rf"$\alpha$ = {alpha:g}", xlabel=AREA_LABEL, xlim=(areas.min(), areas.max()), ylim=(rhos.min(), rhos.max()))
     axes[0].set_ylabel(RHO_LABEL)

@@ -50,9 +50,11 @@ def test_console_script_help_documents_the_options():
         assert option in result.stdout
 
 
-def test_figures_command_writes_the_analytic_figures(tmp_path, capsys):
-    assert main(["figures", "--out", str(tmp_path), "--only", "fig3,fig4"]) == 0
-    assert (tmp_path / "fig3.png").stat().st_size > 10_000 and (tmp_path / "fig4.png").exists()
+def test_figures_command_writes_png_pdf_and_data(tmp_path, capsys):
+    assert main(["figures", "--out", str(tmp_path), "--only", "fig5", "--quick", "--workers", "1"]) == 0
+    assert (tmp_path / "fig5.png").stat().st_size > 10_000 and (tmp_path / "fig5.pdf").exists() and (tmp_path / "fig5.nc").exists()
+    assert not (tmp_path / "fig3.png").exists()
+    assert "fig5:draw" in capsys.readouterr().err  # the time per figure is reported
     assert main(["figures", "--out", str(tmp_path), "--only", "fig99"]) != 0
 
 
