@@ -567,6 +567,13 @@ def fig10_data(sweep: xr.Dataset, fine: int = 200) -> xr.Dataset:
     data["sphere_pressure"] = sweep.sphere_pressure
     critical = [analytic.sphere_critical_area_stretch(shells.NeoHooke(alpha=float(a))) for a in sweep.alpha.values]
     data["sphere_critical_area_stretch"] = ("alpha", np.array(critical, dtype=float), {"long_name": "lambda_A,c of the sphere"})
+    branch_critical = sweep.critical_area_stretch.values
+    grey = np.where(np.isfinite(branch_critical), branch_critical, np.asarray(critical, dtype=float)[:, None])
+    data["grey_area_stretch"] = (("alpha", "capillary_ratio"), grey, {
+        "long_name": "upper end of the grey band: the branch's lambda_A,c, or the sphere's where the branch reports none "
+                     "(its deflation ended at the onset of compression, within 1e-5 above it)"})
+    data["branch_status"] = sweep.branch_status
+    data["branch_reason"] = sweep.branch_reason
     data["flat_disc_area_stretch"] = ("capillary_ratio", analytic.flat_disc_area_stretch(sweep.capillary_ratio.values),
                                       {"long_name": "lambda_A of the flat disc (the sector formula needs more)"})
     fine_r = np.linspace(float(sweep.capillary_ratio.min()), float(sweep.capillary_ratio.max()), fine)

@@ -386,7 +386,7 @@ def fig10(data, path=None):
     mesh = None
     for k, (ax, alpha) in enumerate(zip(axes, alphas)):
         error = data.sphere_error.isel(alpha=k).transpose("capillary_ratio", "area_stretch").values
-        critical = data.critical_area_stretch.isel(alpha=k).values
+        critical = data.grey_area_stretch.isel(alpha=k).values if "grey_area_stretch" in data else data.critical_area_stretch.isel(alpha=k).values
         ax.set_facecolor("white")  # white: no solution (none in these grids)
         mesh = ax.pcolormesh(areas, rhos, np.ma.masked_invalid(np.clip(error, 1e-4, 1.0)), norm=norm, cmap="magma_r", shading="nearest")
         ok = np.isfinite(critical)
