@@ -223,6 +223,8 @@ class PaperData:
         self._futures: Dict[str, Any] = {}
         self.elapsed: Dict[str, float] = {}
         """wall time of each shared computation (s)"""
+        self.cpu: Dict[str, float] = {}
+        """CPU time of each shared computation: the sum over its branches (s)"""
 
     @property
     def executor(self):
@@ -283,6 +285,7 @@ class PaperData:
         branches: dict = {}
         data = sweep([shells.NeoHooke(alpha=a) for a in g.alphas], g.map_rhos, stretch_values=g.map_stretches,
                      stretch_max=g.branch_stretch_max, executor=executor, progress=False, branches=branches)
+        self.cpu["capillary"] = float(data.branch_cpu.sum())
         return data, branches
 
     def _zone(self, executor):
@@ -291,8 +294,10 @@ class PaperData:
         from .sweeps import sweep
 
         g = self.grids
-        return sweep(shells.NeoHooke(alpha=10.0), g.zone_rhos, stretch_values=g.zone_stretches, stretch_max=g.zone_stretch_max,
+        data = sweep(shells.NeoHooke(alpha=10.0), g.zone_rhos, stretch_values=g.zone_stretches, stretch_max=g.zone_stretch_max,
                      deflate=False, executor=executor, progress=False)
+        self.cpu["zone"] = float(data.branch_cpu.sum())
+        return data
 
     @property
     def capillary_sweep(self) -> xr.Dataset:

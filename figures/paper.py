@@ -400,11 +400,11 @@ def fig10(data, path=None):
     return _save(fig, data, path)
 
 
-def _draw(name: str, data, path) -> float:
-    """Draw and write one figure (runs in a worker of the pool); returns its wall time (s)."""
-    started = time.perf_counter()
+def _draw(name: str, data, path):
+    """Draw and write one figure (runs in a worker of the pool); returns its wall and CPU times (s)."""
+    started, cpu = time.perf_counter(), time.process_time()
     DRAW[name](data, path)
-    return time.perf_counter() - started
+    return time.perf_counter() - started, time.process_time() - cpu
 
 
 FIGURES = ("fig5", "fig3", "fig4", "fig6", "fig7", "fig10", "fig8", "fig9")
@@ -419,7 +419,8 @@ def all_figures(directory, only=None, quick: bool = False, workers=None, progres
     once on the pool; each figure's data is made here as soon as its share is ready, and drawn
     in the pool.  ``timings``: a dict that receives the wall times (s) ``figN:data`` (waiting
     for the shared computations included), ``figN:draw`` (in a worker) and ``shared:capillary``,
-    ``shared:zone``.  The progress bar (tqdm, on stderr) names the step under way.
+    ``shared:zone``, and the CPU times ``figN:draw_cpu``, ``shared:capillary_cpu`` (sum over
+    the branches), ``shared:zone_cpu``.  The progress bar (tqdm, on stderr) names the step under way.
     """
     from tqdm.auto import tqdm
 
@@ -444,12 +445,14 @@ def all_figures(directory, only=None, quick: bool = False, workers=None, progres
             bar.update(1)
         for name, future in drawings.items():
             bar.set_postfix_str(f"drawing {name}")
-            elapsed = future.result()
+            elapsed, cpu = future.result()
             if timings is not None:
                 timings[f"{name}:draw"] = elapsed
+                timings[f"{name}:draw_cpu"] = cpu
             bar.update(1)
         if timings is not None:
             timings.update({f"shared:{k}": v for k, v in source.elapsed.items()})
+            timings.update({f"shared:{k}_cpu": v for k, v in source.cpu.items()})
     bar.close()
     assert set(DRAW) == set(FIGURE_DATA)
     return paths
