@@ -289,6 +289,9 @@ def fig8(data, path=None):
         ax_an.plot([1.0], [saturated - 1.0], "D", color="tab:red", ms=4, zorder=6, clip_on=False)
     ax_an.set_yscale("log")
     ax_an.set_ylim(1e-4, None)
+    for ax in (ax_s, ax_phi):  # the apex stretches reach 14: log scale keeps the rim readable
+        ax.set_yscale("log")
+        _plain_log(ax, "y", subs=(1.0, 1.5, 2.0, 3.0, 5.0, 7.0))
     titles = ((ax_s, r"$\lambda_s$", "(a)"), (ax_phi, r"$\lambda_\phi$", "(b)"), (ax_arc, r"$s/L$", "(c)"),
               (ax_an, r"$|\lambda_s/\lambda_\phi - 1|$", "(d)"))
     for ax, ylabel, tag in titles:
