@@ -76,6 +76,18 @@ def test_a_sweep_holds_the_exact_points_of_its_branches(small_sweep):
     assert np.isnan(ds.critical_area_stretch.values).all()  # no deflation traced
 
 
+def test_a_sweep_hands_back_its_traced_branches_on_request():
+    branches: dict = {}
+    with serial() as pool:
+        ds = analysis.sweep(LAWS[1], RHOS[:1], executor=pool, branches=branches, **SMALL)
+    assert list(branches) == [(10.0, RHOS[0])]
+    branch = branches[(10.0, RHOS[0])]
+    for value in VALUES:  # the sweep's cells are the branch's exact points
+        i = int(np.flatnonzero(branch.area_stretch.values == value)[0])
+        assert float(ds.pressure.sel(alpha=10.0, capillary_ratio=RHOS[0], area_stretch=value)) == float(branch.pressure[i])
+    assert "dataset" not in ds.attrs and "r" in branch  # profiles included; nothing of it leaks into the sweep
+
+
 def test_a_sweep_written_and_read_back_is_identical(small_sweep):
     ds, path = small_sweep
     with xr.open_dataset(path) as stored:
