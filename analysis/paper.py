@@ -234,6 +234,10 @@ class PaperData:
 
             workers = self._workers or min(2, os.cpu_count() or 1)
             self._owned = self._executor = concurrent.futures.ProcessPoolExecutor(max_workers=workers)
+            # start the workers now, while this process has one thread: the two sweeps submit
+            # from two threads, and a worker forked while the other thread holds a CasADi lock
+            # inherits the lock taken and deadlocks (seen: droploon figures hung in GenSX.sym)
+            self._executor.submit(os.getpid).result()
         return self._executor
 
     def close(self) -> None:
