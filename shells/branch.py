@@ -48,7 +48,7 @@ from .mesh import Discretisation, graded_mesh
 from .model import shape_model
 from .profile import profile_on_grid
 from .scene import Scene
-from .solve import DEFAULT_DISCRETISATION, Discretised, estimate_errors_at, solve_discretised
+from .solve import DEFAULT_DISCRETISATION, Discretised, area_stretch_derivative, estimate_errors_at, solve_discretised
 from .table import Table
 
 if TYPE_CHECKING:
@@ -266,7 +266,7 @@ class _MeshController:
         target is re-solved under pressure control).  Returns True if the point was updated.
         """
         problems = self.problems
-        disc = original = problems.discretised(problems.nodes(point.theta))
+        disc = problems.discretised(problems.nodes(point.theta))
         w, intervals = point.u, len(disc.nodes) - 1
         best = None
         for _ in range(6):
@@ -292,7 +292,10 @@ class _MeshController:
             apex_stress_error=errors["apex_stress"], volume_error=errors["volume_stretch"], intervals=float(intervals),
         )
         point.callback_values.update(recorded_measures(disc, w, sol.area_stretch, errors))
-        point.tangent = np.append(prolongate(original, point.tangent[:-1], disc), point.tangent[-1])
+        # the tangent on the new mesh from the tangent system there (not prolongated: the
+        # algebraic unknowns' part would be wrong, and with it e.g. dV/ds and the stability flags)
+        slope_p = float(point.tangent[-1])
+        point.tangent = np.append(area_stretch_derivative(disc, w, sol.area_stretch) * slope_p, slope_p)
         # what depends on the solution is recorded again for the polished point
         point.arrays.update(self._profile(disc, w), mesh=disc.nodes.copy())
         slopes = dict(zip(disc.bvp.observable_names,

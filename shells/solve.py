@@ -31,18 +31,35 @@ __all__ = ["solve", "solve_all", "Solution", "ConvergenceError", "DEFAULT_DISCRE
 DEFAULT_DISCRETISATION = Discretisation(intervals=16, degree=4, scheme="legendre", mesh="graded")
 
 
+def _control_derivative(discretised, factorization) -> np.ndarray:
+    """dw/d(control value): J dw = -dF/dtarget, with dF/dtarget = -1 in the control row."""
+    if isinstance(factorization, Exception):
+        raise factorization
+    rhs = np.zeros(discretised.bvp.size)
+    rhs[discretised.bvp.equation_row(0)] = 1.0  # the control is the first equation of the globals
+    return factorization.solve(rhs)
+
+
+def area_stretch_derivative(discretised, w: np.ndarray, area_stretch: float) -> np.ndarray:
+    """dw/d(lambda_A) along the branch at the solution ``w`` (area control), shape (n,).
+
+    The unknowns' part of the branch tangent is this times d(lambda_A)/ds, on the mesh of
+    ``discretised`` (a tangent cannot be carried to another mesh by prolongation: the
+    algebraic unknowns are re-solved there, which is not linear).
+    """
+    theta = discretised.theta("area_stretch", area_stretch)
+    _, jac = discretised.evaluate(w, theta)
+    return _control_derivative(discretised, factorize_jacobian(jac, discretised.linear_solver))
+
+
 def _sensitivity(discretised, w, theta, factorization, pressure_only: bool = False) -> dict:
     """d(outputs)/d(control value) with a factorisation of the Jacobian at (or near) w.
 
     The pressure is an unknown (the first global), so its derivative is a component of dw;
     the others need the output gradients (skipped with ``pressure_only``).
     """
-    if isinstance(factorization, Exception):
-        raise factorization
     bvp = discretised.bvp
-    rhs = np.zeros(len(w))
-    rhs[bvp.equation_row(0)] = 1.0  # -dF/dtarget (the control is the first equation of the globals)
-    dw = factorization.solve(rhs)
+    dw = _control_derivative(discretised, factorization)
     pressure = float(dw[bvp.layout.global_position("pressure")])
     if pressure_only:
         return {"pressure": pressure}

@@ -74,6 +74,11 @@ def test_paper_branch_numbers_are_kept(traced, rec):
         # the pressure maximum is marginal under pressure control: recorded before as the sign of a
         # rounding-level slope (1 on 4 of the 12 branches), now reported not stable by definition
         flags_old["pressure_maximum"] = 0 if key == "stable_pressure_control" else flags_old["pressure_maximum"]
+        # the end point at DeltaP_hat = pressure_stop is re-solved on another mesh; its tangent was
+        # prolongated there (wrong dV/ds: 'unstable' on the three rho = 0.1 branches with alpha <= 1),
+        # it now comes from the tangent system on its own mesh: the flag of its neighbour on the branch
+        if "pressure_stop" in flags_old and "pressure=1e-05" in flags_old:
+            flags_old["pressure_stop"] = flags_old["pressure=1e-05"]
         assert flags_new == flags_old, key
 
 

@@ -7,6 +7,7 @@ import pytest
 
 import shells
 import shells.branch as branch_module
+from continuation import SpecialKind
 from continuation.collocation import CompiledBVP
 
 
@@ -62,3 +63,26 @@ def test_the_branch_file_written_without_xarray_reads_back_as_the_dataset(tmp_pa
     with xr.open_dataset(tmp_path / "table.nc") as a, xr.open_dataset(tmp_path / "xarray.nc") as b:
         xr.testing.assert_identical(a.load(), b.load())
         assert "area_stretch" in a.coords and a.special.dtype.kind in "OU"
+
+
+def test_polished_special_points_carry_the_tangent_of_their_own_mesh():
+    """A point re-solved on another mesh (pressure targets, the end at DeltaP_hat = 1e-6) has its
+    monitor slopes from the tangent system there: dV/dlambda_A and dP/dlambda_A agree with an
+    independent fine solve (the prolongated tangent gave dV/ds the wrong sign at the end point
+    of the rho = 0.1 branches, and so a wrong stability flag)."""
+    scene = shells.Scene(shells.NeoHooke(alpha=1.0), 0.1)
+    tr = shells.trace(scene, stretch_max=1.2)
+    checked = 0
+    for pt in tr.deflation.points:
+        if not (pt.is_special(SpecialKind.TARGET, "pressure") or pt.is_special(SpecialKind.EVENT, "pressure_low")):
+            continue
+        fine = shells.solve(scene, area_stretch=pt.p, discretisation=shells.Discretisation(96, 5)).sensitivity()
+        dv, dp = pt.monitor_slopes["volume_stretch"] / pt.tangent[-1], pt.monitor_slopes["pressure"] / pt.tangent[-1]
+        assert dv > 0 and fine["volume_stretch"] > 0
+        assert abs(dp - fine["pressure"]) <= 1e-5 * abs(fine["pressure"])
+        # dV/dlambda_A steepens towards the critical stretch and depends on the mesh there
+        assert abs(dv - fine["volume_stretch"]) <= 2e-2 * abs(fine["volume_stretch"])
+        checked += 1
+    assert checked >= 4
+    ds = tr.dataset
+    assert bool(ds.stable_pressure_control.values[0]), "the end point at DeltaP_hat = 1e-6 is stable (dP/dV > 0)"
