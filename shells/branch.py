@@ -48,7 +48,14 @@ from .mesh import Discretisation, graded_mesh
 from .model import shape_model
 from .profile import profile_on_grid
 from .scene import Scene
-from .solve import DEFAULT_DISCRETISATION, Discretised, area_stretch_derivative, estimate_errors_at, solve_discretised
+from .solve import (
+    DEFAULT_DISCRETISATION,
+    Discretised,
+    area_stretch_derivative,
+    estimate_errors_at,
+    pressure_extremum_near,
+    solve_discretised,
+)
 from .table import Table
 
 if TYPE_CHECKING:
@@ -263,7 +270,8 @@ class _MeshController:
 
         Special points are located on the mesh of the step that found them; this brings their
         error within tol.  ``control``/``target`` say what defines the point (e.g. a pressure
-        target is re-solved under pressure control).  Returns True if the point was updated.
+        target is re-solved under pressure control; ``"pressure_extremum"`` re-locates a pressure
+        fold near lambda_A = ``target``).  Returns True if the point was updated.
         """
         problems = self.problems
         disc = problems.discretised(problems.nodes(point.theta))
@@ -274,8 +282,12 @@ class _MeshController:
                 intervals = min(self.settings.max_intervals, int(math.ceil(1.5 * intervals)))
             refine = True
             candidate = problems.discretised(adapted_nodes(disc, w, intervals))
-            trial = solve_discretised(candidate, control, target, prolongate(disc, w, candidate), tol=1e-11, max_iter=40)
-            if not trial.converged:
+            start = prolongate(disc, w, candidate)
+            if control == "pressure_extremum":  # a pressure fold: located again on the new mesh
+                trial = pressure_extremum_near(candidate, start, target)
+            else:
+                trial = solve_discretised(candidate, control, target, start, tol=1e-11, max_iter=40)
+            if trial is None or not trial.converged:
                 continue  # try a finer mesh from the last good solution
             disc, w, sol = candidate, trial.w, trial
             errors = estimate_errors_at(disc, w, sol.area_stretch)
@@ -314,6 +326,8 @@ class _MeshController:
             self.polish(point, "pressure", settings.pressure_stop, refine=False)
         elif point.is_special(SpecialKind.TARGET, "pressure"):
             self.polish(point, "pressure", point.monitors["pressure"])
+        elif point.is_special(SpecialKind.FOLD, "pressure"):
+            self.polish(point, "pressure_extremum", point.p)
         elif (point.is_special(SpecialKind.TARGET, "p") or point.is_special(SpecialKind.BOUND)
               or point.is_special(SpecialKind.EVENT, "compression_onset")):
             self.polish(point, "area_stretch", point.p)

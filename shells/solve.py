@@ -329,6 +329,20 @@ def _pressure_extremum(discretised: Discretised, history: list, max_iter: int = 
     return best.w, best.area_stretch, best.pressure
 
 
+def pressure_extremum_near(discretised: Discretised, w: np.ndarray, area_stretch: float, width: float = 1e-2):
+    """The solution at the pressure extremum of ``discretised`` within lambda_A (1 +- width), or None.
+
+    For re-locating a pressure fold found on another mesh (``w``: a start near it); the
+    extremum is bracketed by the slopes at the ends and located by :func:`_pressure_extremum`.
+    """
+    h = width * area_stretch
+    found = _pressure_extremum(discretised, [(w, area_stretch - h, None), (w, area_stretch, None), (w, area_stretch + h, None)])
+    if found is None:
+        return None
+    w_found, area, _ = found
+    return solve_discretised(discretised, "area_stretch", area, w_found, tol=1e-11, max_iter=40)
+
+
 def solve(
     scene: Scene,
     *,

@@ -161,3 +161,21 @@ def test_every_law_ends_where_its_physics_ends(name, alpha, rho, request):
         assert crit < float(ds.area_stretch.min()) + error and error < 1e-6
     else:
         assert np.isnan(crit)
+
+
+@pytest.mark.slow
+def test_a_pressure_maximum_found_on_a_coarse_mesh_is_located_again_within_tolerance():
+    """Hooke, alpha = 0.1, rho = 0.02: the pressure maximum (past the hemisphere, DeltaP_hat = 40.5)
+    is found on the 16-interval mesh of its step with an error 1.9e-6; the polish hook re-locates
+    the fold on adapted meshes until its error estimate is within tol."""
+    scene = shells.Scene(shells.Hooke(alpha=0.1), 0.02)
+    tr = shells.trace(scene, stretch_max=1.5)
+    ds = tr.dataset
+    i = list(ds.special.values).index("pressure_maximum")
+    tol = ds.attrs["tolerance_pressure_error"]
+    assert float(ds.curve_error[i]) <= tol
+    fine = shells.solve(scene, area_stretch=float(ds.area_stretch[i]), discretisation=shells.Discretisation(96, 6))
+    assert abs(float(ds.pressure[i]) - fine.pressure) <= 2 * tol
+    # it is the maximum of the fine solution too (before the polish the fine slope there was -0.015)
+    assert abs(fine.sensitivity()["pressure"]) < 1e-3
+    assert not tr.warnings()
