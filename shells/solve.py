@@ -52,6 +52,36 @@ def _sensitivity(discretised, w, theta, factorization, pressure_only: bool = Fal
     return out
 
 
+def _parameter_sensitivity(discretised, w, theta, factorization, names) -> dict:
+    """d(outputs)/d(parameter) at fixed control value, for each named model parameter.
+
+    Implicit-function theorem on the collocation system F(w, theta) = 0: J dw = -dF/dtheta_k
+    (``CompiledBVP.parameter_jacobian``), then d(observable) = (dG/dw) dw + dG/dtheta_k (the
+    explicit dependence, ``CompiledBVP.observable_parameter_jacobian``).  The mesh nodes (on
+    t = s0/L0) are held fixed: this is the derivative of the discrete solution on its mesh.
+    """
+    if isinstance(factorization, Exception):
+        raise factorization
+    bvp = discretised.bvp
+    slices = bvp.parameters.slices
+    unknown = [name for name in names if name not in slices or name == "mesh"]
+    if unknown:
+        choices = [name for name in bvp.parameters.names if name != "mesh"]
+        raise ValueError(f"unknown parameter(s) {unknown}; the parameters of this model are {choices}")
+    columns = [slices[name].start for name in names]
+    dF = bvp.parameter_jacobian(w, theta)[:, columns].full()
+    dG = np.asarray(bvp.observable_parameter_jacobian(w, theta))[:, columns]
+    gradient = bvp.observable_gradients(w, theta)
+    position = bvp.layout.global_position("pressure")
+    out = {}
+    for k, name in enumerate(names):
+        dw = factorization.solve(-dF[:, k])
+        values = dict(zip(bvp.observable_names, (float(v) for v in gradient @ dw + dG[:, k])))
+        values["pressure"] = float(dw[position])
+        out[name] = values
+    return out
+
+
 class ConvergenceError(DroploonError, RuntimeError):
     """The nonlinear solve did not converge; the message names the problem and the settings."""
 
@@ -167,6 +197,40 @@ class Solution:
         disc = self.discretised
         _, jac = disc.evaluate(self.w, self.theta)
         return _sensitivity(disc, self.w, self.theta, factorize_jacobian(jac, disc.linear_solver))
+
+    def parameter_names(self) -> tuple:
+        """The names accepted by :meth:`parameter_sensitivity`: the law's parameters, capillary_ratio, target."""
+        return tuple(self.scene.model.parameter_names) + ("capillary_ratio", "target")
+
+    def parameter_sensitivity(self, parameters=None) -> dict:
+        """Exact derivatives of the outputs with respect to the model parameters at fixed control.
+
+        By the implicit-function theorem on the collocation system: J dw = -dF/dtheta_k with
+        the Jacobian at the solution and dF/dtheta_k from the compiled BVP
+        (``parameter_jacobian``), plus the explicit dependence of each observable on theta_k
+        (e.g. V/V0 through V0(rho)).  The control value is held fixed: under volume control
+        ``d pressure / d alpha`` is the change of DeltaP_hat at fixed V/V0.  The mesh nodes on
+        t = s0/L0 are held fixed (the derivative of the discrete solution on its mesh; the graded
+        mesh of ``shells.solve`` moves with rho, which changes the result at the level of the
+        discretisation error only).
+
+        Parameters
+        ----------
+        parameters : sequence of str, optional
+            Any of :meth:`parameter_names` (default: all of them).  ``'target'`` is the control
+            value itself (the same as :meth:`sensitivity`).
+
+        Returns
+        -------
+        dict
+            ``{parameter: {output: derivative}}`` with outputs ``pressure`` and every observable
+            (``area_stretch``, ``volume_stretch``, ``apex_stress``, ...), all non-dimensional.
+        """
+        names = self.parameter_names() if parameters is None else tuple(parameters)
+        disc = self.discretised
+        _, jac = disc.evaluate(self.w, self.theta)
+        factorization = factorize_jacobian(jac, disc.linear_solver)
+        return _parameter_sensitivity(disc, self.w, self.theta, factorization, names)
 
     def summary(self) -> str:
         return (

@@ -214,6 +214,7 @@ class CompiledBVP:
     * ``outputs(w, theta)`` -> the model's observables then diagnostics (:attr:`output_names`)
     * ``outputs_jacobian(w, theta)`` -> d(observables)/dw (dense rows)
     * ``parameter_jacobian(w, theta)`` -> dF/dtheta (built on first use)
+    * ``observable_parameter_jacobian(w, theta)`` -> d(observables)/dtheta at fixed w (built on first use)
     """
 
     # the CasADi functions of the expanded graph: instance attributes set by _build, which
@@ -370,6 +371,18 @@ class CompiledBVP:
         """dF/dtheta (w, theta) -> sparse (n, n_theta) (for sensitivities)."""
         w, theta, residual = self._symbols
         return ca.Function("parameter_jacobian", [w, theta], [ca.jacobian(residual, theta)])
+
+    @cached_property
+    def observable_parameter_jacobian(self) -> ca.Function:
+        """d(observables)/dtheta at fixed w: (w, theta) -> dense (number of observables, n_theta).
+
+        The explicit dependence of the observables on the parameters (e.g. V/V0 through V0(rho)
+        and the quadrature weights through the mesh); with :attr:`parameter_jacobian` it gives the
+        total derivative of an observable along the solution by the implicit-function theorem.
+        """
+        w, theta, _ = self._symbols
+        observables = self.outputs(w, theta)[: len(self.observable_names)]
+        return ca.Function("observable_parameter_jacobian", [w, theta], [ca.densify(ca.jacobian(observables, theta))])
 
     @cached_property
     def evaluator(self) -> Evaluator:
