@@ -52,13 +52,14 @@ def _sensitivity(discretised, w, theta, factorization, pressure_only: bool = Fal
     return out
 
 
-def _parameter_sensitivity(discretised, w, theta, factorization, names) -> dict:
+def _parameter_sensitivity(discretised, w, theta, factorization, names, directions: Optional[dict] = None) -> dict:
     """d(outputs)/d(parameter) at fixed control value, for each named model parameter.
 
     Implicit-function theorem on the collocation system F(w, theta) = 0: J dw = -dF/dtheta_k
     (``CompiledBVP.parameter_jacobian``), then d(observable) = (dG/dw) dw + dG/dtheta_k (the
     explicit dependence, ``CompiledBVP.observable_parameter_jacobian``).  The mesh nodes (on
     t = s0/L0) are held fixed: this is the derivative of the discrete solution on its mesh.
+    ``directions``, if given, receives dw/dtheta_k by name (a tangent predictor for warm starts).
     """
     if isinstance(factorization, Exception):
         raise factorization
@@ -76,6 +77,8 @@ def _parameter_sensitivity(discretised, w, theta, factorization, names) -> dict:
     out = {}
     for k, name in enumerate(names):
         dw = factorization.solve(-dF[:, k])
+        if directions is not None:
+            directions[name] = dw
         values = dict(zip(bvp.observable_names, (float(v) for v in gradient @ dw + dG[:, k])))
         values["pressure"] = float(dw[position])
         out[name] = values

@@ -1,0 +1,512 @@
+"""Least-squares fits of (K, gamma0, R0) to measured pressures, with uncertainties and model comparison.
+
+A study module (``shells`` inside functions only).  The fitted parameters are SI:
+K [N/m] (alpha = K / gamma0), gamma0 [N/m] and R0 [m]; any of them can be fixed.  The fit is
+``scipy.optimize.least_squares`` (trust-region reflective, in log parameters so that they stay
+positive) on the residuals r_i = (DeltaP_model,i - DeltaP_i) / s_i (s_i = pressure_err_Pa, or
+1 Pa if not given).  The full model uses the exact Jacobian (implicit-function theorem,
+:class:`~analysis.elastometry.models.FullModel`); the sphere and sector models, closed forms
+costing microseconds, use finite differences.
+
+Standard errors: C = s^2 (J^T J)^-1 at the optimum, scaled by the residual variance
+s^2 = sum r_i^2 / (n - p) (so that they hold whether or not the given uncertainties are right);
+derived quantities (G h0, V0, alpha) by the delta method.
+"""
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass, field
+from typing import Dict, List, Optional, Sequence
+
+import numpy as np
+
+from .data import DataError, PressureData
+from .models import METHODS, FullModel, make_law, predict_simple, reference_volume_si, sector_area_stretch, sphere_area_stretch
+
+__all__ = ["FitResult", "fit", "compare_laws", "profile_interval", "FIT_PARAMETERS", "UNITS", "SmallStrainWarning"]
+
+FIT_PARAMETERS = ("K", "gamma0", "R0")
+UNITS = {"K": "N/m", "G_h0": "N/m", "gamma0": "N/m", "R0": "m", "V0": "m^3", "alpha": "1", "capillary_ratio": "1",
+         "residual_rms": "Pa", "bond_number": "1"}
+
+#: the stress measure and the reported skin modulus of each law (docs/elastometry.md)
+LAW_NOTES = {
+    "gibbs": "isotropic uniform tension sigma = gamma0 + K ln(A/A0) (a global law of the total area); K is the Gibbs elasticity",
+    "neo-hooke": "Cauchy tensions of an incompressible neo-Hookean skin; G h0 = K/3",
+    "compressible-neo-hooke": "Cauchy tensions of a compressible neo-Hookean skin (G/Lambda fixed); G h0 = K (1+2g)/(3+2g)",
+    "hooke": "the paper's Hooke law: Cauchy tensions linear in the stretches, sigma = gamma0 + 2K(lambda - 1) on spheres",
+    "nonlinear-hooke": "Cauchy tension of a quadratic energy in the engineering strains lambda - 1 (capsule codes), "
+                       "sigma = gamma0 + 2K(1 - 1/lambda) on spheres; Y = 2K(1 - nu)",
+}
+
+
+class SmallStrainWarning(UserWarning):
+    """The data lie in the small-strain range where the laws give the same pressures."""
+
+
+@dataclass
+class FitResult:
+    """The outcome of :func:`fit` (SI units; see :data:`UNITS`)."""
+
+    model: str
+    method: str
+    rn: float
+    law_parameters: Dict[str, float]
+    values: Dict[str, float]            # K, gamma0, R0 (fitted or fixed)
+    fitted: List[str]                   # the names among FIT_PARAMETERS that were fitted
+    covariance: np.ndarray              # of the fitted ones, in that order
+    data: PressureData                  # the points used
+    predicted: np.ndarray               # DeltaP [Pa] at the points used
+    area_stretch: np.ndarray            # lambda_A of each point in this model
+    excluded: Dict[int, str] = field(default_factory=dict)  # data row -> reason
+    messages: List[str] = field(default_factory=list)
+    nfev: int = 0
+    seconds: float = 0.0
+    weighted: bool = False
+
+    # ------------------------------------------------------------------ numbers
+    @property
+    def residuals(self) -> np.ndarray:
+        """DeltaP_model - DeltaP_measured at the points used (Pa)."""
+        return self.predicted - self.data.pressure
+
+    @property
+    def weights(self) -> np.ndarray:
+        return 1.0 / self.data.pressure_err if self.data.pressure_err is not None else np.ones(len(self.data))
+
+    @property
+    def rss(self) -> float:
+        """Sum of the squared (weighted) residuals."""
+        return float(np.sum((self.residuals * self.weights) ** 2))
+
+    @property
+    def residual_rms(self) -> float:
+        """Root mean square of the residuals (Pa)."""
+        return float(np.sqrt(np.mean(self.residuals ** 2)))
+
+    @property
+    def n(self) -> int:
+        return len(self.data)
+
+    @property
+    def k(self) -> int:
+        return len(self.fitted)
+
+    @property
+    def aic(self) -> float:
+        """Akaike information criterion n ln(RSS/n) + 2k (Gaussian errors of unknown variance)."""
+        return self.n * math.log(max(self.rss, 1e-300) / self.n) + 2 * self.k
+
+    @property
+    def bic(self) -> float:
+        """Bayesian information criterion n ln(RSS/n) + k ln n."""
+        return self.n * math.log(max(self.rss, 1e-300) / self.n) + self.k * math.log(self.n)
+
+    @property
+    def stderr(self) -> Dict[str, float]:
+        """Standard errors of K, gamma0, R0 (nan for fixed ones)."""
+        se = np.sqrt(np.clip(np.diag(self.covariance), 0, None))
+        return {name: (float(se[self.fitted.index(name)]) if name in self.fitted else math.nan) for name in FIT_PARAMETERS}
+
+    @property
+    def correlation(self) -> np.ndarray:
+        """Correlation matrix of the fitted parameters (order of :attr:`fitted`)."""
+        se = np.sqrt(np.diag(self.covariance))
+        return self.covariance / np.outer(se, se)
+
+    def _gradient(self, derived: str) -> np.ndarray:
+        """d(derived)/d(fitted parameters)."""
+        K, g, r0 = (self.values[n] for n in FIT_PARAMETERS)
+        full = {"alpha": (1 / g, -K / g ** 2, 0.0), "G_h0": (self.shear_factor, 0.0, 0.0)}
+        if derived == "V0":
+            h = 1e-7 * r0
+            dv = (reference_volume_si(self.method, r0 + h, self.rn) - reference_volume_si(self.method, r0 - h, self.rn)) / (2 * h)
+            full["V0"] = (0.0, 0.0, float(dv))
+        if derived == "capillary_ratio":
+            full["capillary_ratio"] = (0.0, 0.0, -self.rn / r0 ** 2)
+        return np.array([full[derived][FIT_PARAMETERS.index(n)] for n in self.fitted])
+
+    @property
+    def shear_factor(self) -> float:
+        """G h0 / K of the law (nan if the law has no shear modulus G h0)."""
+        if self.model == "neo-hooke":
+            return 1.0 / 3.0
+        if self.model == "compressible-neo-hooke":
+            g = self.law_parameters.get("shear_to_lame", 0.1)
+            return (1.0 + 2.0 * g) / (3.0 + 2.0 * g)
+        return math.nan
+
+    def table(self) -> List[tuple]:
+        """Rows (parameter, value, stderr, unit): fitted and derived parameters and the residual rms."""
+        K, g, r0 = (self.values[n] for n in FIT_PARAMETERS)
+        se = self.stderr
+        derived = {"alpha": K / g, "V0": float(reference_volume_si(self.method, r0, self.rn)), "capillary_ratio": self.rn / r0}
+        if not math.isnan(self.shear_factor):
+            derived["G_h0"] = self.shear_factor * K
+
+        def derived_se(name):
+            grad = self._gradient(name)
+            return float(np.sqrt(grad @ self.covariance @ grad)) if grad.size else math.nan
+
+        rows = []
+        if "G_h0" in derived:
+            rows.append(("G_h0", derived["G_h0"], derived_se("G_h0"), UNITS["G_h0"]))
+        rows += [(name, self.values[name], se[name], UNITS[name]) for name in FIT_PARAMETERS]
+        rows += [(name, derived[name], derived_se(name), UNITS[name]) for name in ("V0", "alpha", "capillary_ratio")]
+        rows.append(("residual_rms", self.residual_rms, math.nan, UNITS["residual_rms"]))
+        return rows
+
+    def summary(self) -> str:
+        lines = [f"{self.model} skin, {self.method} model: {self.n} points, {self.k} fitted parameters "
+                 f"({self.nfev} model evaluations, {self.seconds:.2f} s)"]
+        fixed = set(FIT_PARAMETERS) - set(self.fitted)
+        for name, value, se, unit in self.table():
+            tag = " (fixed)" if name in fixed else ""
+            err = "" if math.isnan(se) else f" +- {se:.3g}"
+            lines.append(f"  {name:16s} = {value:.6g}{err} {unit}{tag}")
+        lines.append(f"  AIC = {self.aic:.2f}, BIC = {self.bic:.2f}, lambda_A in [{np.min(self.area_stretch):.4g}, "
+                     f"{np.max(self.area_stretch):.4g}]")
+        lines += [f"  note: {m}" for m in self.messages]
+        return "\n".join(lines)
+
+    def predict(self, control, method: Optional[str] = None) -> np.ndarray:
+        """DeltaP [Pa] of this fit's parameters at SI controls of the data's kind, by any method."""
+        return predict(method or self.method, self.model, self.law_parameters, self.values, self.rn, self.data.kind, control)
+
+
+# ---------------------------------------------------------------------- prediction
+def predict(method: str, model: str, law_parameters, values: Dict[str, float], rn: float, kind: str, control) -> np.ndarray:
+    """DeltaP [Pa] at the given controls for parameters ``values`` (K, gamma0, R0)."""
+    K, g, r0 = (float(values[n]) for n in FIT_PARAMETERS)
+    if method == "full":
+        return FullModel(model, law_parameters, rn, kind, control).evaluate(K, g, r0, jacobian=False)[0]
+    return predict_simple(method, model, law_parameters, K, g, r0, rn, kind, control)
+
+
+def _area_stretch(method: str, kind: str, control, r0: float, rn: float) -> np.ndarray:
+    if method == "sphere":
+        return np.asarray(sphere_area_stretch(kind, control, r0))
+    return np.asarray(sector_area_stretch(kind, control, r0, rn))
+
+
+def _grid_starts(data: PressureData, model, law_parameters, rn, fixed, method, basins: int = 4) -> List[Dict[str, float]]:
+    """Starting points: the local minima of the profile of the RSS over alpha.
+
+    For each alpha of a geometric grid (0.05 ... 300) the RSS is minimised over a fine grid of R0
+    with gamma0 by linear least squares (the pressure is proportional to gamma0 at fixed alpha and
+    R0); the local minima of that profile over alpha (the laws have several basins: a liquid drop
+    passing the hemisphere mimics the pressure maximum of a skin) are returned, best first.
+    """
+    simple = "sphere" if method == "sphere" else "sector"
+    if "R0" in fixed:
+        radii = np.array([fixed["R0"]])
+    elif data.kind == "area_stretch":  # R0 enters through rho = Rn/R0 only
+        radii = rn * np.geomspace(1.05, 20.0, 120)
+    else:
+        size = (3 * data.control / (4 * np.pi)) ** (1 / 3) if data.kind == "volume" else np.sqrt(data.control / (4 * np.pi))
+        radii = np.geomspace(0.5 * np.min(size), 1.5 * np.max(size), 160)
+        radii = radii[radii > rn * 1.02]
+        if radii.size == 0:
+            radii = np.array([rn * 1.2])
+    w = 1.0 / data.pressure_err if data.pressure_err is not None else np.ones(len(data))
+    if "K" in fixed and "gamma0" in fixed:
+        alphas = np.array([fixed["K"] / fixed["gamma0"]])
+    else:
+        alphas = np.geomspace(0.05, 300, 31)
+    profile = []
+    for alpha in alphas:
+        best = (math.inf, None)
+        for r0 in radii:
+            try:
+                unit = predict_simple(simple, model, law_parameters, alpha, 1.0, r0, rn, data.kind, data.control)
+            except ValueError:
+                continue
+            if not np.all(np.isfinite(unit)):
+                continue
+            if "gamma0" in fixed:
+                g = fixed["gamma0"]
+            elif "K" in fixed:
+                g = fixed["K"] / alpha
+            else:
+                denom = np.sum((w * unit) ** 2)
+                g = float(np.sum(w ** 2 * unit * data.pressure) / denom) if denom > 0 else -1.0
+            if g <= 0:
+                continue
+            rss = float(np.sum((w * (g * unit - data.pressure)) ** 2))
+            if rss < best[0]:
+                best = (rss, {"K": alpha * g, "gamma0": g, "R0": float(r0)})
+        profile.append(best)
+    rss = np.array([p[0] for p in profile])
+    if not np.isfinite(rss).any():
+        raise DataError(f"{data.source}: no starting point found: the {simple} model gives no positive pressures for these data")
+    padded = np.concatenate([[np.inf], rss, [np.inf]])
+    minima = [k for k in range(len(rss)) if np.isfinite(rss[k]) and rss[k] <= padded[k] and rss[k] <= padded[k + 2]]
+    minima.sort(key=lambda k: rss[k])
+    return [{**profile[k][1], **fixed} for k in minima[:basins]]
+
+
+def _critical_exclusion(data: PressureData, model, law_parameters, rn, values, method):
+    """Rows below the critical stretch (DeltaP -> 0, the wrinkling range) for the parameters ``values``."""
+    from shells import analytic
+
+    K, g, r0 = (values[n] for n in FIT_PARAMETERS)
+    law = make_law(model, K / g, law_parameters)
+    rho = rn / r0
+    if method == "sphere":
+        critical = analytic.sphere_critical_area_stretch(law)
+        stretch = _area_stretch("sphere", data.kind, data.control, r0, rn)
+    elif method == "sector":
+        critical = analytic.sector_critical_area_stretch(law, rho)
+        stretch = _area_stretch("sector", data.kind, data.control, r0, rn)
+    else:  # the pinned capillary: lambda_A,c exceeds the sphere value by 1e-6 ... 1.2e-3 (docs/critical-stretch.md)
+        critical = analytic.sector_critical_area_stretch(law, rho) * (1.0 + 2e-3)
+        stretch = _area_stretch("sector", data.kind, data.control, r0, rn)
+    if not np.isfinite(critical):
+        return np.ones(len(data), bool), math.nan
+    return np.asarray(stretch) > critical * (1.0 + 1e-3), float(critical)
+
+
+def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "full", *, gamma0: Optional[float] = None,
+        r0: Optional[float] = None, K: Optional[float] = None, law_parameters: Optional[Dict[str, float]] = None,
+        exclude_below_critical: bool = True, start: Optional[Dict[str, float]] = None, tol: float = 1e-12,
+        basins: int = 2) -> FitResult:
+    """Fit the skin modulus K, the tension gamma0 and the reference radius R0 to measured pressures.
+
+    Parameters
+    ----------
+    data : PressureData
+        Points in SI units (:func:`~analysis.elastometry.data.read_csv`).
+    rn : float
+        Capillary radius Rn (m).
+    model : str
+        A law of ``shells.LAW_NAMES`` (its other parameters fixed by ``law_parameters``).
+    method : {'full', 'sector', 'sphere'}
+    gamma0, r0, K : float, optional
+        Fix this parameter (N/m, m, N/m) instead of fitting it.
+    exclude_below_critical : bool
+        Drop points below the critical stretch of the starting estimate (a message lists them).
+    start : dict, optional
+        Starting values of K, gamma0, R0.  Default: a grid search over alpha (R0 on a fine grid,
+        gamma0 by linear least squares), a fit from each local minimum of its profile (for 'full':
+        sector fits first, then full fits from the ``basins`` best of them); the best is returned.
+    basins : int
+        How many full-model fits to run from the best sector fits (method 'full').
+
+    Returns
+    -------
+    FitResult
+    """
+    from scipy.optimize import least_squares
+
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if not (np.isfinite(rn) and rn > 0):
+        raise ValueError(f"the capillary radius Rn must be a number > 0 (m), got {rn!r}")
+    law_parameters = dict(law_parameters or {})
+    make_law(model, 1.0, law_parameters)  # an unknown model or parameter fails here, by name
+    fixed = {name: float(v) for name, v in (("K", K), ("gamma0", gamma0), ("R0", r0)) if v is not None}
+    for name, v in fixed.items():
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"fixed {name} must be a number > 0 ({UNITS[name]}), got {v!r}")
+    if "R0" in fixed and fixed["R0"] <= rn:
+        raise ValueError(f"R0 = {fixed['R0']!r} m must exceed the capillary radius Rn = {rn!r} m")
+    names = [n for n in FIT_PARAMETERS if n not in fixed]
+    if data.kind == "area_stretch" and not ({"R0", "gamma0"} & set(fixed)):
+        raise DataError("with area_stretch data the pressures fix only gamma0 / R0: give R0 (--r0) or gamma0 (--gamma0)")
+    t_start = time.perf_counter()
+    messages: List[str] = []
+    excluded: Dict[int, str] = {}
+    if start is None:  # multi-start: one fit from each basin of the grid search, the best is kept
+        starts = _grid_starts(data, model, law_parameters, rn, fixed, method)
+        if method == "full":  # the sector fits of the basins, then the full model from the best few
+            firsts = []
+            for guess in starts:
+                try:
+                    firsts.append(fit(data, rn, model, "sector", gamma0=gamma0, r0=r0, K=K, law_parameters=law_parameters,
+                                      exclude_below_critical=exclude_below_critical, start=guess, tol=1e-10))
+                except Exception:  # a basin where the sector fit fails is skipped
+                    continue
+            if not firsts:
+                raise DataError(f"{data.source}: the sector-model fits that start the full fit all failed")
+            firsts.sort(key=lambda r: r.rss)
+            starts = [dict(f.values) for f in firsts[:basins]]
+        candidates = []
+        for guess in starts:
+            try:
+                candidates.append(fit(data, rn, model, method, gamma0=gamma0, r0=r0, K=K, law_parameters=law_parameters,
+                                      exclude_below_critical=exclude_below_critical, start=guess, tol=tol))
+            except Exception:
+                continue
+        if not candidates:
+            raise DataError(f"{data.source}: the {method}-model fit failed from every starting point")
+        best = min(candidates, key=lambda r: r.rss)
+        best.seconds = time.perf_counter() - t_start
+        if len(candidates) > 1:
+            best.messages.append(f"best of {len(candidates)} fits from the basins of a grid search over alpha "
+                                 f"(RSS {', '.join(format(c.rss, '.4g') for c in candidates)})")
+        return best
+    start = {**start, **fixed}
+    if exclude_below_critical:
+        keep, critical = _critical_exclusion(data, model, law_parameters, rn, start, method)
+        if not keep.all():
+            rows = [int(r) for r in data.rows[~keep]]
+            what = "lambda_A"
+            for row in rows:
+                excluded[row] = f"below the critical stretch ({what}_c = {critical:.6g}): the wrinkling range"
+            data = data.subset(keep)
+    if excluded:
+        messages.append(f"excluded {len(excluded)} point(s) below the critical stretch, where the skin wrinkles and the "
+                        f"membrane model does not apply (rows {sorted(excluded)}; keep them with exclude_below_critical=False)")
+    if len(data) <= len(names):
+        raise DataError(f"{data.source}: too few points: {len(data)} usable point(s) for {len(names)} fitted parameters "
+                        f"({', '.join(names)}); need at least {len(names) + 1}")
+    weights = 1.0 / data.pressure_err if data.pressure_err is not None else np.ones(len(data))
+    full = FullModel(model, law_parameters, rn, data.kind, data.control) if method == "full" else None
+    if full is not None:  # points where the full model has no equilibrium are excluded before fitting
+        sols = full.solutions(*(start[n] for n in FIT_PARAMETERS), raise_on_failure=False)
+        bad = [i for i, s in enumerate(sols) if s is None]
+        if bad:
+            for i in bad:
+                excluded[int(data.rows[i])] = "no equilibrium of the full model at the starting parameters"
+            messages.append(f"excluded rows {[int(data.rows[i]) for i in bad]}: no equilibrium of the full model at the start")
+            data = data.subset(np.array([s is not None for s in sols]))
+            weights = 1.0 / data.pressure_err if data.pressure_err is not None else np.ones(len(data))
+            full = FullModel(model, law_parameters, rn, data.kind, data.control)
+    cache: Dict[bytes, tuple] = {}
+
+    def params(u):
+        values = dict(fixed)
+        values.update({n: float(np.exp(x)) for n, x in zip(names, u)})
+        return values
+
+    def evaluate(u, jacobian):
+        key = np.asarray(u).tobytes()
+        if key in cache and (cache[key][1] is not None or not jacobian):
+            return cache[key]
+        v = params(u)
+        if full is not None:
+            p, jac = full.evaluate(v["K"], v["gamma0"], v["R0"], jacobian=jacobian)
+        else:
+            p, jac = predict_simple(method, model, law_parameters, v["K"], v["gamma0"], v["R0"], rn, data.kind,
+                                    data.control), None
+        cache.clear()
+        cache[key] = (p, jac)
+        return p, jac
+
+    def residual(u):
+        try:
+            p, _ = evaluate(u, False)
+        except Exception:  # a trial step outside the range of the model: a large residual rejects it
+            return np.full(len(data), 1e6 * max(1.0, float(np.max(data.pressure * weights))))
+        return (p - data.pressure) * weights
+
+    def jacobian(u):
+        _, jac = evaluate(u, True)
+        v = params(u)
+        cols = [FIT_PARAMETERS.index(n) for n in names]
+        return jac[:, cols] * np.array([v[n] for n in names])[None, :] * weights[:, None]
+
+    u0 = np.log([start[n] for n in names])
+    result = least_squares(residual, u0, jac=jacobian if full is not None else "3-point", method="trf",
+                           ftol=tol, xtol=tol, gtol=tol, max_nfev=200)
+    values = params(result.x)
+    predicted, jac = (full.evaluate(values["K"], values["gamma0"], values["R0"]) if full is not None
+                      else (predict_simple(method, model, law_parameters, values["K"], values["gamma0"], values["R0"], rn,
+                                           data.kind, data.control), None))
+    if jac is None:  # the simple models: the Jacobian in the parameters by central differences
+        jac = np.zeros((len(data), 3))
+        for k, name in enumerate(FIT_PARAMETERS):
+            if name in names:
+                h = 1e-6 * values[name]
+                up, down = dict(values), dict(values)
+                up[name] += h
+                down[name] -= h
+                jac[:, k] = (predict(method, model, law_parameters, up, rn, data.kind, data.control)
+                             - predict(method, model, law_parameters, down, rn, data.kind, data.control)) / (2 * h)
+    J = jac[:, [FIT_PARAMETERS.index(n) for n in names]] * weights[:, None]
+    r = (predicted - data.pressure) * weights
+    dof = len(data) - len(names)
+    s2 = float(r @ r) / dof
+    try:
+        covariance = s2 * np.linalg.inv(J.T @ J)
+    except np.linalg.LinAlgError:
+        covariance = np.full((len(names), len(names)), np.nan)
+        messages.append("the parameters are not identifiable from these data (singular J^T J): no standard errors")
+    if not result.success:
+        messages.append(f"the least-squares solver stopped: {result.message}")
+    stretch = (full.area_stretch.copy() if full is not None
+               else _area_stretch(method, data.kind, data.control, values["R0"], rn))
+    return FitResult(model, method, float(rn), law_parameters, values, names, covariance, data, np.asarray(predicted),
+                     np.asarray(stretch), excluded, messages, int(result.nfev), time.perf_counter() - t_start,
+                     data.pressure_err is not None)
+
+
+def profile_interval(result: FitResult, parameter: str = "K", level: float = 4.0, max_iter: int = 30) -> tuple:
+    """Profile-likelihood interval of one fitted parameter: where n ln(RSS(theta)/RSS_min) = ``level``.
+
+    ``level`` = 4 is the likelihood-ratio equivalent of +-2 sigma (chi^2 with one degree of
+    freedom).  Each side is found by the secant method on the statistic, refitting the other
+    parameters at every trial value (warm-started from the optimum).  Returns (low, high) in
+    the parameter's units.
+    """
+    from scipy.optimize import brentq
+
+    if parameter not in result.fitted:
+        raise ValueError(f"{parameter!r} was not fitted (fitted: {result.fitted})")
+    best = result.values[parameter]
+    se = result.stderr[parameter]
+    fixed = {n: result.values[n] for n in FIT_PARAMETERS if n not in result.fitted}
+    kwargs = {"K": fixed.get("K"), "gamma0": fixed.get("gamma0"), "r0": fixed.get("R0")}
+    key = {"K": "K", "gamma0": "gamma0", "R0": "r0"}[parameter]
+
+    def statistic(value):
+        trial = fit(result.data, result.rn, result.model, result.method, law_parameters=result.law_parameters,
+                    exclude_below_critical=False, start=result.values, **{**kwargs, key: value})
+        return result.n * math.log(trial.rss / result.rss) - level
+
+    ends = []
+    for sign in (-1.0, 1.0):
+        step = 2.0 * se if np.isfinite(se) and se > 0 else 0.05 * best
+        far = best + sign * step
+        while statistic(far) < 0:
+            step *= 2.0
+            far = best + sign * step
+            if far <= 0 or step > 10 * best:
+                raise ValueError(f"the profile of {parameter} does not reach the level {level} on this side")
+        lo, hi = sorted((best, far))
+        ends.append(brentq(statistic, lo, hi, xtol=1e-6 * best, maxiter=max_iter) if sign > 0 else
+                    brentq(statistic, lo, hi, xtol=1e-6 * best, maxiter=max_iter))
+    return float(ends[0]), float(ends[1])
+
+
+def compare_laws(data: PressureData, rn: float, models: Optional[Sequence[str]] = None, method: str = "full",
+                 **kwargs) -> List[FitResult]:
+    """Fit every law (default: all registered) and sort by AIC; warn where they cannot be told apart.
+
+    The warning (:class:`SmallStrainWarning`) is raised when the largest area strain
+    |lambda_A - 1| of the data is below 0.1, or when the two best laws differ by less than 2 in
+    AIC: to first order in the strain all laws are the same (sigma = gamma0 + K (lambda_A - 1)),
+    so only data at large strain discriminate them (the paper's conclusion).
+    """
+    import shells
+
+    results = []
+    for name in models or tuple(shells.LAW_NAMES):
+        try:
+            results.append(fit(data, rn, name, method, **kwargs))
+        except Exception as exc:  # a law that cannot describe the data is reported, not fatal
+            warnings.warn(f"the {name} fit failed: {exc}", stacklevel=2)
+    results.sort(key=lambda r: r.aic)
+    if results:
+        strain = float(np.max(np.abs(np.concatenate([r.area_stretch for r in results]) - 1.0)))
+        close = len(results) > 1 and results[1].aic - results[0].aic < 2.0
+        if strain < 0.1 or close:
+            warnings.warn(
+                f"the laws cannot be told apart from these data (largest area strain |lambda_A - 1| = {strain:.3g}; "
+                f"AIC of the two best: {results[0].model} {results[0].aic:.2f}, "
+                f"{results[1].model + ' ' + format(results[1].aic, '.2f') if len(results) > 1 else '-'}): at small strain "
+                f"every law gives sigma = gamma0 + K (lambda_A - 1); the modulus K is still determined", SmallStrainWarning,
+                stacklevel=2)
+    return results
