@@ -254,6 +254,69 @@ def cmd_map(args) -> int:
     return 0
 
 
+def _column_mapping(text: str) -> dict:
+    """'pressure_Pa=dP,volume_m3=V' -> {'pressure_Pa': 'dP', 'volume_m3': 'V'}."""
+    mapping = {}
+    for item in text.split(","):
+        if "=" not in item:
+            raise argparse.ArgumentTypeError(f"expected STANDARD=NAME pairs, e.g. pressure_Pa=dP, got {item!r}")
+        standard, name = (part.strip() for part in item.split("=", 1))
+        mapping[standard] = name
+    return mapping
+
+
+def cmd_fit(args) -> int:
+    import pathlib
+
+    from analysis import elastometry
+    from analysis.elastometry.report import bond_number, fit_dataset, write_residuals_csv, write_results_csv
+
+    out = pathlib.Path(args.out)
+    if args.example:
+        ex = dict(elastometry.EXAMPLE)
+        data = elastometry.synthetic_data(**{k: v for k, v in ex.items()})
+        data.source = str(out.with_name(out.stem + "_example_data.csv"))
+        elastometry.write_csv(data, data.source)
+        rn = ex["rn"] if args.rn is None else args.rn
+        print(f"example: {len(data)} synthetic points of the full model written to {data.source}: {ex['model']} skin, "
+              f"K = {ex['K']} N/m, gamma0 = {ex['gamma0']} N/m, R0 = {ex['r0']} m, Rn = {ex['rn']} m, "
+              f"lambda_A {ex['stretch_min']} -> {ex['stretch_max']} -> {ex['stretch_min']}, Gaussian noise "
+              f"{ex['noise']} Pa (seed {ex['seed']})")
+    else:
+        if args.data is None:
+            raise ValueError("give a data file (CSV) or --example")
+        if args.rn is None:
+            raise ValueError("give the capillary radius --rn (m)")
+        data = elastometry.read_csv(args.data, args.columns)
+        rn = args.rn
+    result = elastometry.fit(data, rn, args.model, args.method, gamma0=args.gamma0, r0=args.r0,
+                             exclude_below_critical=not args.keep_all)
+    print(result.summary())
+    bond = None
+    if args.density_difference is not None:
+        bond = bond_number(args.density_difference, result.values["gamma0"], result.values["R0"])
+        print(f"  Bond number Delta rho g R0^2 / gamma0 = {bond:.3g}"
+              + ("  WARNING: gravity is not negligible (Bo > 0.01); the model neglects it" if bond > 0.01 else ""))
+    ds = fit_dataset(result, density_difference=args.density_difference)
+    finite = ds.sphere_error.values[~np.isnan(ds.sphere_error.values)]
+    if finite.size:
+        print(f"  validity: sphere formula error up to {finite.max():.3g}, sector formula error up to "
+              f"{np.nanmax(ds.sector_error.values):.3g} (relative to the full model at the fitted parameters)")
+    write_results_csv(result, out, bond)
+    residuals = out.with_name(out.stem + "_residuals.csv")
+    write_residuals_csv(ds, residuals)
+    netcdf = out.with_suffix(".nc")
+    ds.to_netcdf(netcdf)
+    written = [str(out), str(residuals), str(netcdf)]
+    if args.plot:
+        from figures.elastometry import draw_fit
+
+        draw_fit(ds, args.plot)
+        written.append(args.plot)
+    print("wrote " + ", ".join(written))
+    return 0
+
+
 def _beside(path: str):
     import pathlib
 
@@ -390,6 +453,27 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--alpha", type=_positive, help="which alpha of the sweep (required if it has several)")
     m.add_argument("--out", type=_output_path, default="map.png", help="output PNG (default: map.png)")
     m.set_defaults(func=cmd_map)
+
+    e = sub.add_parser(
+        "fit", help="capillary pressure elastometry: fit K (G h0), gamma0 and R0 to measured pressures (SI units)",
+        description="Fit the skin modulus, the interfacial tension and the reference radius to a CSV of measured "
+        "pressures (pressure_Pa) and volumes (volume_m3; or area_m2, area_stretch), optional pressure_err_Pa and "
+        "order, by the sphere formulas, the spherical-sector formula or the full shape equations. Writes the "
+        "parameters (parameter,value,stderr,unit), the residuals per point and a netCDF dataset. See docs/elastometry.md.")
+    e.add_argument("data", nargs="?", help="CSV file of measured points")
+    e.add_argument("--example", action="store_true", help="fit the built-in synthetic example (parameters and noise printed)")
+    e.add_argument("--rn", type=_positive, help="capillary radius Rn in m (required unless --example)")
+    e.add_argument("--model", choices=tuple(_model_names()), default="neo-hooke", help="constitutive law (default: neo-hooke)")
+    e.add_argument("--method", choices=("full", "sector", "sphere"), default="full", help="model (default: full)")
+    e.add_argument("--gamma0", type=_positive, help="fix gamma0 (N/m) instead of fitting it")
+    e.add_argument("--r0", type=_positive, help="fix R0 (m) instead of fitting it")
+    e.add_argument("--columns", type=_column_mapping, help="column names of the file, e.g. pressure_Pa=dP,volume_m3=V")
+    e.add_argument("--keep-all", action="store_true", help="keep points below the critical stretch (excluded by default)")
+    e.add_argument("--density-difference", type=float, help="density difference in kg/m^3: report the Bond number")
+    e.add_argument("--plot", type=_output_path, help="write the data, the three models and the residuals to this PNG")
+    e.add_argument("--out", type=_output_path, default="fit.csv", help="results CSV (default: fit.csv); "
+                   "the residuals go to <out>_residuals.csv and the dataset to <out>.nc")
+    e.set_defaults(func=cmd_fit)
 
     f = sub.add_parser("figures", help="regenerate the paper's figures from the package (PNG, and the data of each as netCDF beside it)")
     f.add_argument("--out", default="figures", help="output directory (default: figures)")

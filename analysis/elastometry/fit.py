@@ -113,8 +113,9 @@ class FitResult:
     @property
     def correlation(self) -> np.ndarray:
         """Correlation matrix of the fitted parameters (order of :attr:`fitted`)."""
-        se = np.sqrt(np.diag(self.covariance))
-        return self.covariance / np.outer(se, se)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            se = np.sqrt(np.diag(self.covariance))
+            return self.covariance / np.outer(se, se)
 
     def _gradient(self, derived: str) -> np.ndarray:
         """d(derived)/d(fitted parameters)."""
@@ -270,8 +271,8 @@ def _critical_exclusion(data: PressureData, model, law_parameters, rn, values, m
 
 def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "full", *, gamma0: Optional[float] = None,
         r0: Optional[float] = None, K: Optional[float] = None, law_parameters: Optional[Dict[str, float]] = None,
-        exclude_below_critical: bool = True, start: Optional[Dict[str, float]] = None, tol: float = 1e-12,
-        basins: int = 2) -> FitResult:
+        exclude_below_critical: bool = True, start: Optional[Dict[str, float]] = None, tol: float = 1e-10,
+        basins: int = 1) -> FitResult:
     """Fit the skin modulus K, the tension gamma0 and the reference radius R0 to measured pressures.
 
     Parameters
@@ -378,7 +379,7 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
 
     def params(u):
         values = dict(fixed)
-        values.update({n: float(np.exp(x)) for n, x in zip(names, u)})
+        values.update({n: float(np.exp(min(x, 700.0))) for n, x in zip(names, u)})
         return values
 
     def evaluate(u, jacobian):
@@ -409,10 +410,10 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
         return jac[:, cols] * np.array([v[n] for n in names])[None, :] * weights[:, None]
 
     u0 = np.log([start[n] for n in names])
-    result = least_squares(residual, u0, jac=jacobian if full is not None else "3-point", method="trf",
+    result = least_squares(residual, u0, jac=jacobian if full is not None else "3-point", method="lm",
                            ftol=tol, xtol=tol, gtol=tol, max_nfev=200)
     values = params(result.x)
-    predicted, jac = (full.evaluate(values["K"], values["gamma0"], values["R0"]) if full is not None
+    predicted, jac = (evaluate(result.x, True) if full is not None
                       else (predict_simple(method, model, law_parameters, values["K"], values["gamma0"], values["R0"], rn,
                                            data.kind, data.control), None))
     if jac is None:  # the simple models: the Jacobian in the parameters by central differences
@@ -434,6 +435,14 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
     except np.linalg.LinAlgError:
         covariance = np.full((len(names), len(names)), np.nan)
         messages.append("the parameters are not identifiable from these data (singular J^T J): no standard errors")
+    if np.all(np.isfinite(covariance)) and len(names) > 1 and np.all(np.diag(covariance) > 0):
+        se = np.sqrt(np.diag(covariance))
+        corr = covariance / np.outer(se, se)
+        pairs = [(names[a], names[b]) for a in range(len(names)) for b in range(a + 1, len(names)) if abs(corr[a, b]) > 0.999]
+        if pairs:
+            messages.append(f"the {method} model hardly separates {', '.join(f'{a} and {b}' for a, b in pairs)} (correlation "
+                            f"> 0.999): their standard errors are large; fix gamma0 (--gamma0) or R0 (--r0) if known"
+                            + ("" if method == "full" else ", or use the full model"))
     if not result.success:
         messages.append(f"the least-squares solver stopped: {result.message}")
     stretch = (full.area_stretch.copy() if full is not None
