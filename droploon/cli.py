@@ -273,8 +273,8 @@ def cmd_fit(args) -> int:
 
     out = pathlib.Path(args.out)
     if args.example:
-        ex = dict(elastometry.EXAMPLE)
-        data = elastometry.synthetic_data(**{k: v for k, v in ex.items()})
+        ex: dict = dict(elastometry.EXAMPLE)
+        data = elastometry.synthetic_data(**ex)
         data.source = str(out.with_name(out.stem + "_example_data.csv"))
         elastometry.write_csv(data, data.source)
         rn = ex["rn"] if args.rn is None else args.rn

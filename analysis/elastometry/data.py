@@ -69,7 +69,7 @@ class PressureData:
     kind: str = "volume"
     pressure_err: Optional[np.ndarray] = None
     order: Optional[np.ndarray] = None
-    rows: np.ndarray = field(default=None)  # type: ignore[assignment]
+    rows: np.ndarray = field(default=None)  # type: ignore[arg-type]  # None: 1..n
     source: str = "<array>"
 
     def __post_init__(self):

@@ -218,7 +218,7 @@ def _grid_starts(data: PressureData, model, law_parameters, rn, fixed, method, b
         alphas = np.geomspace(0.05, 300, 31)
     profile = []
     for alpha in alphas:
-        best = (math.inf, None)
+        best: tuple = (math.inf, None)
         for r0 in radii:
             try:
                 unit = predict_simple(simple, model, law_parameters, alpha, 1.0, r0, rn, data.kind, data.control)
@@ -239,12 +239,12 @@ def _grid_starts(data: PressureData, model, law_parameters, rn, fixed, method, b
             if rss < best[0]:
                 best = (rss, {"K": alpha * g, "gamma0": g, "R0": float(r0)})
         profile.append(best)
-    rss = np.array([p[0] for p in profile])
-    if not np.isfinite(rss).any():
+    values = np.array([p[0] for p in profile])
+    if not np.isfinite(values).any():
         raise DataError(f"{data.source}: no starting point found: the {simple} model gives no positive pressures for these data")
-    padded = np.concatenate([[np.inf], rss, [np.inf]])
-    minima = [k for k in range(len(rss)) if np.isfinite(rss[k]) and rss[k] <= padded[k] and rss[k] <= padded[k + 2]]
-    minima.sort(key=lambda k: rss[k])
+    padded = np.concatenate([[np.inf], values, [np.inf]])
+    minima = [k for k in range(len(values)) if np.isfinite(values[k]) and values[k] <= padded[k] and values[k] <= padded[k + 2]]
+    minima.sort(key=lambda k: values[k])
     return [{**profile[k][1], **fixed} for k in minima[:basins]]
 
 
@@ -366,7 +366,7 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
     weights = 1.0 / data.pressure_err if data.pressure_err is not None else np.ones(len(data))
     full = FullModel(model, law_parameters, rn, data.kind, data.control) if method == "full" else None
     if full is not None:  # points where the full model has no equilibrium are excluded before fitting
-        sols = full.solutions(*(start[n] for n in FIT_PARAMETERS), raise_on_failure=False)
+        sols = full.solutions(start["K"], start["gamma0"], start["R0"], raise_on_failure=False)
         bad = [i for i, s in enumerate(sols) if s is None]
         if bad:
             for i in bad:

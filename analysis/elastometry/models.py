@@ -157,8 +157,9 @@ class FullModel:
                     sol = trial
                     break
             if sol is None:
+                control: Dict[str, float] = {self.control_name: float(targets[i])}
                 sol = shells.solve(disc.scene, discretisation=disc.discretisation, raise_on_failure=False,
-                                   **{self.control_name: float(targets[i])})
+                                   **control)  # type: ignore[arg-type]
                 self.solves += 1
                 if not sol.converged or sol.discretised.nodes.shape != disc.nodes.shape:
                     if raise_on_failure:
@@ -173,9 +174,10 @@ class FullModel:
 
     def _predicted(self, i: int, alpha: float, rho: float, target: float) -> Optional[np.ndarray]:
         """The tangent predictor w + dw/d(alpha, rho, target) . (change) from the last Jacobian at point i."""
-        if self._tangents[i] is None:
+        tangent = self._tangents[i]
+        if tangent is None:
             return None
-        (a0, r0, t0), w, (da, dr, dt) = self._tangents[i]
+        (a0, r0, t0), w, (da, dr, dt) = tangent
         return w + da * (alpha - a0) + dr * (rho - r0) + dt * (target - t0)
 
     def evaluate(self, K: float, gamma0: float, r0: float, jacobian: bool = True):
@@ -183,7 +185,7 @@ class FullModel:
         from continuation.collocation import factorize_jacobian
         from shells.solve import _parameter_sensitivity
 
-        sols = self.solutions(K, gamma0, r0)
+        sols = [s for s in self.solutions(K, gamma0, r0) if s is not None]  # raises if a point has no equilibrium
         scale = pressure_scale(gamma0, r0)
         alpha, rho = K / gamma0, self.rn / r0
         p_hat = np.array([s.pressure for s in sols])
