@@ -15,7 +15,7 @@ from typing import Optional
 
 import numpy as np
 
-from .fit import FitResult
+from .fitting import FitResult
 
 __all__ = ["fit_dataset", "write_results_csv", "write_residuals_csv", "bond_number"]
 

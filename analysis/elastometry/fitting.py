@@ -269,6 +269,41 @@ def _critical_exclusion(data: PressureData, model, law_parameters, rn, values, m
     return np.asarray(stretch) > critical * (1.0 + 1e-3), float(critical)
 
 
+def _gauss_newton(evaluate, u0, max_iter: int = 40, tol: float = 1e-10):
+    """Gauss-Newton with the exact Jacobian and step halving (the full model).
+
+    ``evaluate(u) -> (residuals, Jacobian in u)``; every trial point is evaluated with its
+    Jacobian (one set of solves gives both).  The step is the least-squares solution of
+    J du = -r (SVD, robust to the strong correlation of K, gamma0 and R0), halved until the RSS
+    decreases.  Converged when the step is below ``tol`` (log parameters) or the decrease the
+    linear model predicts is at the rounding level of the RSS.  Returns (u, evaluations, message).
+    """
+    u = np.asarray(u0, dtype=float)
+    r, J = evaluate(u)
+    rss = float(r @ r)
+    nfev = 1
+    for _ in range(max_iter):
+        step = np.linalg.lstsq(J, -r, rcond=1e-14)[0]
+        predicted = rss - float(np.sum((r + J @ step) ** 2))
+        if predicted <= 1e-12 * rss or float(np.max(np.abs(step))) < tol:
+            return u, nfev, ""
+        t = 1.0
+        for _halving in range(12):
+            try:
+                r_new, J_new = evaluate(u + t * step)
+                rss_new = float(r_new @ r_new)
+            except Exception:  # outside the range of the model: shorten the step
+                rss_new = math.inf
+            nfev += 1
+            if rss_new < rss:
+                break
+            t *= 0.5
+        else:
+            return u, nfev, "no decrease of the residual along the Gauss-Newton step"
+        u, r, J, rss = u + t * step, r_new, J_new, rss_new
+    return u, nfev, f"Gauss-Newton stopped after {max_iter} iterations"
+
+
 def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "full", *, gamma0: Optional[float] = None,
         r0: Optional[float] = None, K: Optional[float] = None, law_parameters: Optional[Dict[str, float]] = None,
         exclude_below_critical: bool = True, start: Optional[Dict[str, float]] = None, tol: float = 1e-10,
@@ -377,6 +412,7 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
             full = FullModel(model, law_parameters, rn, data.kind, data.control)
     cache: Dict[bytes, tuple] = {}
 
+    # the unknowns are the logarithms of the parameters (they stay positive; a relative step)
     def params(u):
         values = dict(fixed)
         values.update({n: float(np.exp(min(x, 700.0))) for n, x in zip(names, u)})
@@ -405,15 +441,23 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
 
     def jacobian(u):
         _, jac = evaluate(u, True)
-        v = params(u)
         cols = [FIT_PARAMETERS.index(n) for n in names]
-        return jac[:, cols] * np.array([v[n] for n in names])[None, :] * weights[:, None]
+        values = params(u)
+        return jac[:, cols] * np.array([values[n] for n in names])[None, :] * weights[:, None]
 
     u0 = np.log([start[n] for n in names])
-    result = least_squares(residual, u0, jac=jacobian if full is not None else "3-point", method="lm",
-                           ftol=tol, xtol=tol, gtol=tol, max_nfev=200)
-    values = params(result.x)
-    predicted, jac = (evaluate(result.x, True) if full is not None
+    if full is not None:
+        def both(u):
+            p, _ = evaluate(u, True)
+            return (p - data.pressure) * weights, jacobian(u)
+
+        x, nfev, stop = _gauss_newton(both, u0, tol=tol)
+        success = not stop
+    else:
+        result = least_squares(residual, u0, jac="3-point", method="lm", ftol=tol, xtol=tol, gtol=tol, max_nfev=400)
+        x, nfev, success, stop = result.x, int(result.nfev), bool(result.success), str(result.message)
+    values = params(x)
+    predicted, jac = (evaluate(x, True) if full is not None
                       else (predict_simple(method, model, law_parameters, values["K"], values["gamma0"], values["R0"], rn,
                                            data.kind, data.control), None))
     if jac is None:  # the simple models: the Jacobian in the parameters by central differences
@@ -443,12 +487,12 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
             messages.append(f"the {method} model hardly separates {', '.join(f'{a} and {b}' for a, b in pairs)} (correlation "
                             f"> 0.999): their standard errors are large; fix gamma0 (--gamma0) or R0 (--r0) if known"
                             + ("" if method == "full" else ", or use the full model"))
-    if not result.success:
-        messages.append(f"the least-squares solver stopped: {result.message}")
+    if not success:
+        messages.append(f"the least-squares solver stopped: {stop}")
     stretch = (full.area_stretch.copy() if full is not None
                else _area_stretch(method, data.kind, data.control, values["R0"], rn))
     return FitResult(model, method, float(rn), law_parameters, values, names, covariance, data, np.asarray(predicted),
-                     np.asarray(stretch), excluded, messages, int(result.nfev), time.perf_counter() - t_start,
+                     np.asarray(stretch), excluded, messages, int(nfev), time.perf_counter() - t_start,
                      data.pressure_err is not None)
 
 
