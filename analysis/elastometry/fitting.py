@@ -269,7 +269,7 @@ def _critical_exclusion(data: PressureData, model, law_parameters, rn, values, m
     return np.asarray(stretch) > critical * (1.0 + 1e-3), float(critical)
 
 
-def _gauss_newton(evaluate, u0, max_iter: int = 40, tol: float = 1e-10):
+def _gauss_newton(evaluate, u0, max_iter: int = 40, tol: float = 1e-10, max_nfev: int = 80):
     """Gauss-Newton with the exact Jacobian and step halving (the full model).
 
     ``evaluate(u) -> (residuals, Jacobian in u)``; every trial point is evaluated with its
@@ -283,6 +283,8 @@ def _gauss_newton(evaluate, u0, max_iter: int = 40, tol: float = 1e-10):
     rss = float(r @ r)
     nfev = 1
     for _ in range(max_iter):
+        if nfev >= max_nfev:
+            return u, nfev, f"Gauss-Newton stopped after {nfev} model evaluations (a flat valley of the RSS)"
         step = np.linalg.lstsq(J, -r, rcond=1e-14)[0]
         predicted = rss - float(np.sum((r + J @ step) ** 2))
         if predicted <= 1e-12 * rss or float(np.max(np.abs(step))) < tol:
