@@ -116,22 +116,22 @@ def validate(data: PressureData) -> None:
     for values, column in ((data.pressure, "pressure_Pa"), (data.control, data.control_column)):
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
-            raise DataError(f"{_where(data, bad[0], column)}: value is not a finite number ({values[bad[0]]!r})")
+            raise DataError(f"{_where(data, bad[0], column)}: value is not a finite number ({float(values[bad[0]])!r})")
     bad = np.flatnonzero(data.pressure <= 0)
     if bad.size:
         raise DataError(
-            f"{_where(data, bad[0], 'pressure_Pa')}: pressure {data.pressure[bad[0]]!r} Pa must be > 0 (the pressure "
+            f"{_where(data, bad[0], 'pressure_Pa')}: pressure {float(data.pressure[bad[0]])!r} Pa must be > 0 (the pressure "
             f"inside the drop exceeds the outside pressure on the whole branch; points at or below zero pressure "
             f"are in the wrinkling range, which the membrane model does not describe: remove them)")
     bad = np.flatnonzero(data.control <= 0)
     if bad.size:
         what = {"volume": "volume", "area": "area", "area_stretch": "area stretch"}[data.kind]
-        raise DataError(f"{_where(data, bad[0], data.control_column)}: {what} {data.control[bad[0]]!r} "
+        raise DataError(f"{_where(data, bad[0], data.control_column)}: {what} {float(data.control[bad[0]])!r} "
                         f"{data.control_unit} must be > 0")
     if data.pressure_err is not None:
         bad = np.flatnonzero(~(np.isfinite(data.pressure_err) & (data.pressure_err > 0)))
         if bad.size:
-            raise DataError(f"{_where(data, bad[0], 'pressure_err_Pa')}: uncertainty {data.pressure_err[bad[0]]!r} Pa "
+            raise DataError(f"{_where(data, bad[0], 'pressure_err_Pa')}: uncertainty {float(data.pressure_err[bad[0]])!r} Pa "
                             f"must be a finite number > 0")
     if data.order is not None:
         bad = np.flatnonzero(~np.isfinite(data.order))

@@ -353,6 +353,9 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
     names = [n for n in FIT_PARAMETERS if n not in fixed]
     if data.kind == "area_stretch" and not ({"R0", "gamma0"} & set(fixed)):
         raise DataError("with area_stretch data the pressures fix only gamma0 / R0: give R0 (--r0) or gamma0 (--gamma0)")
+    if len(data) <= len(names):
+        raise DataError(f"{data.source}: too few points: {len(data)} usable point(s) for {len(names)} fitted parameters "
+                        f"({', '.join(names)}); need at least {len(names) + 1}")
     t_start = time.perf_counter()
     messages: List[str] = []
     excluded: Dict[int, str] = {}
@@ -371,14 +374,15 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
             firsts.sort(key=lambda r: r.rss)
             starts = [dict(f.values) for f in firsts[:basins]]
         candidates = []
+        failure = ""
         for guess in starts:
             try:
                 candidates.append(fit(data, rn, model, method, gamma0=gamma0, r0=r0, K=K, law_parameters=law_parameters,
                                       exclude_below_critical=exclude_below_critical, start=guess, tol=tol))
-            except Exception:
-                continue
+            except Exception as exc:
+                failure = str(exc)
         if not candidates:
-            raise DataError(f"{data.source}: the {method}-model fit failed from every starting point")
+            raise DataError(f"{data.source}: the {method}-model fit failed from every starting point ({failure})")
         best = min(candidates, key=lambda r: r.rss)
         best.seconds = time.perf_counter() - t_start
         if len(candidates) > 1:
@@ -417,7 +421,8 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
     # the unknowns are the logarithms of the parameters (they stay positive; a relative step)
     def params(u):
         values = dict(fixed)
-        values.update({n: float(np.exp(min(x, 700.0))) for n, x in zip(names, u)})
+        with np.errstate(over="ignore", under="ignore"):
+            values.update({n: float(np.exp(min(x, 700.0))) for n, x in zip(names, u)})
         return values
 
     def evaluate(u, jacobian):

@@ -1,0 +1,203 @@
+"""Capillary pressure elastometry (analysis.elastometry, droploon fit): data, models, fits, uncertainties."""
+import ast
+import pathlib
+import re
+
+import numpy as np
+import pytest
+
+import shells
+from analysis.elastometry import DataError, PressureData, fit, read_csv, synthetic_data, write_csv
+from analysis.elastometry.data import control_radius_derivative, nondimensional_control
+from analysis.elastometry.models import FullModel, sector_area_stretch
+from droploon.cli import main
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+GAMMA0, R0 = 0.03, 1e-3
+
+
+def _write(path, text):
+    path.write_text(text)
+    return path
+
+
+# --- data in ----------------------------------------------------------------------------------
+@pytest.mark.parametrize("text,message", [
+    ("volume_m3\n1e-9\n", "missing column 'pressure_Pa'"),
+    ("pressure_Pa,foo\n10,1\n", "missing the deformation column"),
+    ("pressure_Pa,volume_m3,area_m2\n10,1e-9,1e-6\n", "several deformation columns"),
+    ("pressure_Pa,volume_m3\n10,1e-9\n12,abc\n", "row 2, column 'volume_m3': 'abc' is not a number"),
+    ("pressure_Pa,volume_m3\n10,1e-9\n12,-2e-9\n", "row 2, column 'volume_m3': volume -2e-09 m^3 must be > 0"),
+    ("pressure_Pa,volume_m3\n-1,1e-9\n", "row 1, column 'pressure_Pa': pressure -1.0 Pa must be > 0"),
+    ("pressure_Pa,volume_m3\n10,1e-9\n11,2e-9\n10,1e-9\n", "row 3, column 'volume_m3': duplicate point (the same pressure and volume_m3 as row 1)"),
+    ("pressure_Pa,volume_m3,pressure_err_Pa\n10,1e-9,0\n", "row 1, column 'pressure_err_Pa'"),
+    ("pressure_Pa,volume_m3\n10,nan\n", "row 1, column 'volume_m3'"),
+    ("", "the file is empty"),
+])
+def test_bad_files_name_the_row_and_column(tmp_path, text, message):
+    with pytest.raises(DataError, match=re.escape(message)):
+        read_csv(_write(tmp_path / "d.csv", text))
+
+
+def test_too_few_points_for_the_parameters(tmp_path):
+    data = read_csv(_write(tmp_path / "d.csv", "pressure_Pa,volume_m3\n60,4.2e-9\n70,5e-9\n75,6e-9\n"))
+    with pytest.raises(DataError, match="too few points: 3 usable point"):
+        fit(data, 4.2e-4, "neo-hooke", "sector")
+
+
+def test_column_mapping_and_round_trip(tmp_path):
+    data = read_csv(_write(tmp_path / "d.csv", "# measured\nP [Pa],V [m3],order\n60,4.2e-9,1\n70,5e-9,2\n"),
+                    {"pressure_Pa": "P [Pa]", "volume_m3": "V [m3]"})
+    assert data.kind == "volume" and list(data.order) == [1, 2] and data.control[1] == 5e-9
+    again = read_csv(write_csv(data, tmp_path / "e.csv"))
+    np.testing.assert_array_equal(again.pressure, data.pressure)
+    np.testing.assert_array_equal(again.control, data.control)
+    with pytest.raises(DataError, match="unknown standard column"):
+        read_csv(tmp_path / "d.csv", {"pressure": "P [Pa]"})
+
+
+# --- units and geometry -------------------------------------------------------------------------
+def test_units_at_the_boundary():
+    rn, r0 = 4.2e-4, 1.1e-3
+    ref = shells.ReferenceSector(rn / r0)
+    assert nondimensional_control("volume", ref.volume * r0 ** 3, r0, rn) == pytest.approx(1.0, rel=1e-14)
+    assert nondimensional_control("area", ref.area * r0 ** 2, r0, rn) == pytest.approx(1.0, rel=1e-14)
+    for kind, value in (("volume", 7e-9), ("area", 2e-5)):
+        h = 1e-7 * r0
+        fd = (nondimensional_control(kind, value, r0 + h, rn) - nondimensional_control(kind, value, r0 - h, rn)) / (2 * h)
+        assert control_radius_derivative(kind, value, r0, rn) == pytest.approx(fd, rel=1e-7)
+
+
+@pytest.mark.parametrize("rho", [0.2, 0.8])
+def test_sector_area_stretch_inverts_the_sector_volume(rho):
+    from shells import analytic
+
+    ref = shells.ReferenceSector(rho)
+    stretches = np.array([ref.flat_area_stretch * 1.3, ref.hemisphere_area_stretch * 1.1, 1.0, 2.5])
+    volumes = analytic.sector_volume_stretch(rho, stretches) * ref.volume  # R0 = 1
+    np.testing.assert_allclose(sector_area_stretch("volume", volumes, 1.0, rho), stretches, rtol=1e-11)
+
+
+# --- the full model and its exact Jacobian --------------------------------------------------------
+def test_full_model_jacobian_matches_central_differences():
+    rn = 0.5 * R0
+    data = synthetic_data("nonlinear-hooke", 2.0 * GAMMA0, GAMMA0, R0, rn, stretch_min=1.1, stretch_max=2.5, inflation=5,
+                          deflation=0)
+    model = FullModel("nonlinear-hooke", {}, rn, "volume", data.control)
+    theta = np.array([2.0 * GAMMA0, GAMMA0, R0])
+    p, jac = model.evaluate(*theta)
+    np.testing.assert_allclose(p, data.pressure, rtol=1e-10)  # the volume-controlled solves reproduce the data
+    for k in range(3):
+        h = 1e-6 * theta[k]
+        up, down = theta.copy(), theta.copy()
+        up[k] += h
+        down[k] -= h
+        fd = (model.evaluate(*up, jacobian=False)[0] - model.evaluate(*down, jacobian=False)[0]) / (2 * h)
+        np.testing.assert_allclose(jac[:, k], fd, rtol=0, atol=1e-6 * np.abs(fd).max())
+
+
+# --- fits -------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("alpha,rho", [(0.5, 0.8), (10.0, 0.2), (10.0, 0.8)])
+def test_noise_free_full_fit_recovers_the_parameters(alpha, rho):
+    K, rn = alpha * GAMMA0, rho * R0
+    data = synthetic_data("neo-hooke", K, GAMMA0, R0, rn, stretch_min=0.95, stretch_max=3.0, inflation=7, deflation=4)
+    start = {"K": 1.03 * K, "gamma0": 0.98 * GAMMA0, "R0": 1.004 * R0}
+    result = fit(data, rn, "neo-hooke", "full", start=start)
+    for name, truth in (("K", K), ("gamma0", GAMMA0), ("R0", R0)):
+        assert result.values[name] == pytest.approx(truth, rel=1e-6), name
+    assert result.residual_rms < 1e-6 * float(np.mean(data.pressure))
+
+
+def test_noise_free_fit_from_the_grid_start():
+    """The default multi-start (grid over alpha, sector fits, then the full model) finds the truth."""
+    data = synthetic_data(stretch_min=0.95, stretch_max=3.0, inflation=8, deflation=4)
+    result = fit(data, 4.2e-4, "neo-hooke", "full")
+    for name, truth in (("K", 0.3), ("gamma0", 0.03), ("R0", 1e-3)):
+        assert result.values[name] == pytest.approx(truth, rel=1e-6), name
+    row = {r[0]: r for r in result.table()}
+    assert row["G_h0"][1] == pytest.approx(0.1, rel=1e-6) and row["G_h0"][3] == "N/m"
+    assert row["V0"][1] == pytest.approx(shells.ReferenceSector(0.42).volume * 1e-9, rel=1e-5)
+
+
+def test_sphere_fit_is_biased_at_large_rho_and_stretch():
+    """K from the sphere formula (gamma0 and R0 known) is off by ~10 % at rho = 0.8, lambda_A -> 3, ~1 % at rho = 0.2."""
+    bias = {}
+    for rho, stretch_max in ((0.8, 3.0), (0.2, 1.5)):
+        data = synthetic_data("neo-hooke", 0.3, GAMMA0, R0, rho * R0, stretch_min=1.05, stretch_max=stretch_max,
+                              inflation=8, deflation=0)
+        bias[rho] = {m: fit(data, rho * R0, "neo-hooke", m, gamma0=GAMMA0, r0=R0).values["K"] / 0.3 - 1
+                     for m in ("sphere", "sector")}
+    assert abs(bias[0.8]["sphere"]) > 0.05 > abs(bias[0.2]["sphere"])
+    assert abs(bias[0.8]["sector"]) < abs(bias[0.8]["sphere"])  # the sector formula removes most of it
+    assert abs(bias[0.2]["sphere"]) < 0.02
+
+
+def test_round_trip_and_coverage_with_noise():
+    """SI data -> fit -> predicted pressures agree with the noise-free input to the noise level; 2-sigma coverage."""
+    noise = 0.005 * 2 * GAMMA0 / R0
+    clean = synthetic_data("neo-hooke", 0.3, GAMMA0, R0, 0.8 * R0, inflation=9, deflation=5)
+    inside, total = 0, 0
+    for seed in range(4):
+        data = synthetic_data("neo-hooke", 0.3, GAMMA0, R0, 0.8 * R0, inflation=9, deflation=5, noise=noise, seed=seed)
+        result = fit(data, 0.8 * R0, "neo-hooke", "full", start={"K": 0.3, "gamma0": GAMMA0, "R0": R0})
+        if seed == 0:
+            error = result.predict(clean.control) - clean.pressure
+            assert np.sqrt(np.mean(error ** 2)) < noise  # the fitted curve is within the noise of the truth
+            assert 0.5 * noise < result.residual_rms < 1.5 * noise
+        for name, truth in (("K", 0.3), ("gamma0", GAMMA0), ("R0", R0)):
+            inside += abs(result.values[name] - truth) <= 2 * result.stderr[name]
+            total += 1
+    assert inside >= total - 2  # 95 % expected; benchmarks/elastometry_coverage.py runs 50 seeds x 4 cases
+
+
+def test_points_below_the_critical_stretch_are_excluded_with_a_message():
+    data = synthetic_data("neo-hooke", 0.3, GAMMA0, R0, 0.5 * R0, stretch_min=0.95, stretch_max=2.0, inflation=6,
+                          deflation=0)
+    # a measured point in the wrinkling range (below lambda_A,c = 0.941 of alpha = 10): tiny pressure, smaller volume
+    volume = 0.5 * float(data.control.min())
+    extended = PressureData(np.append(data.pressure, 1.0), np.append(data.control, volume), "volume")
+    result = fit(extended, 0.5 * R0, "neo-hooke", "sector", gamma0=GAMMA0)
+    assert 7 in result.excluded and "critical stretch" in result.excluded[7]
+    assert any("excluded 1 point" in m for m in result.messages)
+    assert len(result.data) == 6
+
+
+# --- the command line --------------------------------------------------------------------------------
+def test_cli_fit_writes_results_residuals_and_dataset(tmp_path, capsys):
+    import xarray as xr
+
+    data = synthetic_data(stretch_min=1.0, stretch_max=2.5, inflation=8, deflation=0, noise=0.3, seed=2)
+    path = write_csv(data, tmp_path / "data.csv")
+    out = tmp_path / "res.csv"
+    assert main(["fit", str(path), "--rn", "4.2e-4", "--method", "sector", "--gamma0", "0.03", "--out", str(out),
+                 "--plot", str(tmp_path / "fit.png")]) == 0
+    text = capsys.readouterr().out
+    assert "G_h0" in text and "(fixed)" in text and "validity" in text
+    rows = out.read_text().splitlines()
+    assert rows[0] == "parameter,value,stderr,unit"
+    names = [r.split(",")[0] for r in rows[1:]]
+    assert {"G_h0", "K", "gamma0", "R0", "V0", "residual_rms"} <= set(names)
+    assert all(r.split(",")[3] for r in rows[1:])  # every row states its unit
+    residuals = (tmp_path / "res_residuals.csv").read_text().splitlines()
+    assert residuals[0].startswith("row [1],volume_m3 [m^3],pressure [Pa]") and len(residuals) == 9
+    ds = xr.open_dataset(tmp_path / "res.nc")
+    assert ds.pressure.attrs["units"] == "Pa" and ds.attrs["K_units"] == "N/m" and np.isfinite(ds.curve_full).all()
+    ds.close()
+    assert (tmp_path / "fit.png").stat().st_size > 10_000
+
+
+def test_cli_fit_bad_file_exits_non_zero_naming_the_row(tmp_path, capsys):
+    path = _write(tmp_path / "d.csv", "pressure_Pa,volume_m3\n10,1e-9\n12,x\n")
+    assert main(["fit", str(path), "--rn", "4e-4"]) == 2
+    assert "row 2, column 'volume_m3'" in capsys.readouterr().err
+    assert main(["fit", str(path)]) == 2
+    assert "--rn" in capsys.readouterr().err
+
+
+# --- layering ------------------------------------------------------------------------------------------
+def test_elastometry_imports_the_solvers_only_inside_functions():
+    for path in sorted((ROOT / "analysis" / "elastometry").glob("*.py")):
+        tree = ast.parse(path.read_text())
+        top = {a.name.split(".")[0] for n in tree.body if isinstance(n, ast.Import) for a in n.names}
+        top |= {n.module.split(".")[0] for n in tree.body if isinstance(n, ast.ImportFrom) and n.level == 0 and n.module}
+        assert not top & {"shells", "continuation", "figures", "droploon", "scipy", "xarray"}, path.name
