@@ -7,7 +7,17 @@ import numpy as np
 import pytest
 
 import shells
-from analysis.elastometry import DataError, PressureData, fit, read_csv, synthetic_data, write_csv
+from analysis.elastometry import (
+    DataError,
+    PressureData,
+    SmallStrainWarning,
+    compare_laws,
+    fit,
+    profile_interval,
+    read_csv,
+    synthetic_data,
+    write_csv,
+)
 from analysis.elastometry.data import control_radius_derivative, nondimensional_control
 from analysis.elastometry.models import FullModel, sector_area_stretch
 from droploon.cli import main
@@ -201,3 +211,24 @@ def test_elastometry_imports_the_solvers_only_inside_functions():
         top = {a.name.split(".")[0] for n in tree.body if isinstance(n, ast.Import) for a in n.names}
         top |= {n.module.split(".")[0] for n in tree.body if isinstance(n, ast.ImportFrom) and n.level == 0 and n.module}
         assert not top & {"shells", "continuation", "figures", "droploon", "scipy", "xarray"}, path.name
+
+
+def test_profile_interval_matches_two_standard_errors_when_nearly_linear():
+    data = synthetic_data("neo-hooke", 0.3, GAMMA0, R0, 0.5 * R0, stretch_min=1.0, stretch_max=2.0, inflation=12,
+                          deflation=0, noise=0.3, seed=4)
+    result = fit(data, 0.5 * R0, "neo-hooke", "sector", gamma0=GAMMA0, r0=R0)
+    low, high = profile_interval(result, "K")
+    K, se = result.values["K"], result.stderr["K"]
+    assert low < K < high
+    assert (high - low) / (4 * se) == pytest.approx(1.0, abs=0.1)  # one parameter, nearly linear: the same interval
+
+
+def test_compare_laws_warns_in_the_small_strain_range():
+    data = synthetic_data("neo-hooke", 0.3, GAMMA0, R0, 0.5 * R0, stretch_min=1.0, stretch_max=1.08, inflation=8,
+                          deflation=0, noise=0.2, seed=5)
+    with pytest.warns(SmallStrainWarning, match="cannot be told apart"):
+        results = compare_laws(data, 0.5 * R0, ["neo-hooke", "gibbs", "hooke"], "sector", gamma0=GAMMA0)
+    assert [r.aic for r in results] == sorted(r.aic for r in results)
+    # to first order every law has the same modulus K
+    moduli = [r.values["K"] for r in results]
+    assert max(moduli) / min(moduli) < 1.2
