@@ -232,3 +232,14 @@ def test_compare_laws_warns_in_the_small_strain_range():
     # to first order every law has the same modulus K
     moduli = [r.values["K"] for r in results]
     assert max(moduli) / min(moduli) < 1.2
+
+
+@pytest.mark.slow
+def test_cli_fit_example(tmp_path, capsys):
+    """``droploon fit --example``: the built-in synthetic data, fitted from the grid start (~15 s)."""
+    assert main(["fit", "--example", "--out", str(tmp_path / "fit.csv")]) == 0
+    text = capsys.readouterr().out
+    assert "K = 0.3 N/m" in text and "noise 0.5 Pa" in text
+    rows = {r.split(",")[0]: r.split(",") for r in (tmp_path / "fit.csv").read_text().splitlines()[1:]}
+    K, se = float(rows["K"][1]), float(rows["K"][2])
+    assert abs(K - 0.3) <= 2 * se

@@ -536,8 +536,7 @@ def profile_interval(result: FitResult, parameter: str = "K", level: float = 4.0
             if far <= 0 or step > 10 * best:
                 raise ValueError(f"the profile of {parameter} does not reach the level {level} on this side")
         lo, hi = sorted((best, far))
-        ends.append(brentq(statistic, lo, hi, xtol=1e-6 * best, maxiter=max_iter) if sign > 0 else
-                    brentq(statistic, lo, hi, xtol=1e-6 * best, maxiter=max_iter))
+        ends.append(brentq(statistic, lo, hi, xtol=1e-6 * best, maxiter=max_iter))
     return float(ends[0]), float(ends[1])
 
 
