@@ -309,7 +309,7 @@ def _gauss_newton(evaluate, u0, max_iter: int = 40, tol: float = 1e-10, max_nfev
 def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "full", *, gamma0: Optional[float] = None,
         r0: Optional[float] = None, K: Optional[float] = None, law_parameters: Optional[Dict[str, float]] = None,
         exclude_below_critical: bool = True, start: Optional[Dict[str, float]] = None, tol: float = 1e-10,
-        basins: int = 1) -> FitResult:
+        basins: int = 2) -> FitResult:
     """Fit the skin modulus K, the tension gamma0 and the reference radius R0 to measured pressures.
 
     Parameters
