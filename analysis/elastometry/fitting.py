@@ -309,7 +309,7 @@ def _gauss_newton(evaluate, u0, max_iter: int = 40, tol: float = 1e-10, max_nfev
 def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "full", *, gamma0: Optional[float] = None,
         r0: Optional[float] = None, K: Optional[float] = None, law_parameters: Optional[Dict[str, float]] = None,
         exclude_below_critical: bool = True, start: Optional[Dict[str, float]] = None, tol: float = 1e-10,
-        basins: int = 2) -> FitResult:
+        basins: int = 2, max_nfev: int = 80) -> FitResult:
     """Fit the skin modulus K, the tension gamma0 and the reference radius R0 to measured pressures.
 
     Parameters
@@ -330,7 +330,10 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
         gamma0 by linear least squares), a fit from each local minimum of its profile (for 'full':
         sector fits first, then full fits from the ``basins`` best of them); the best is returned.
     basins : int
-        How many full-model fits to run from the best sector fits (method 'full').
+        How many full-model fits to run from the best sector fits (method 'full'); each runs
+        with a budget of 12 model evaluations, and the best is then continued to convergence.
+    max_nfev : int
+        Budget of full-model evaluations of the Gauss-Newton iteration.
 
     Returns
     -------
@@ -375,15 +378,24 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
             starts = [dict(f.values) for f in firsts[:basins]]
         candidates = []
         failure = ""
+        budget = 12 if (method == "full" and len(starts) > 1) else max_nfev
         for guess in starts:
             try:
                 candidates.append(fit(data, rn, model, method, gamma0=gamma0, r0=r0, K=K, law_parameters=law_parameters,
-                                      exclude_below_critical=exclude_below_critical, start=guess, tol=tol))
+                                      exclude_below_critical=exclude_below_critical, start=guess, tol=tol,
+                                      max_nfev=budget))
             except Exception as exc:
                 failure = str(exc)
         if not candidates:
             raise DataError(f"{data.source}: the {method}-model fit failed from every starting point ({failure})")
         best = min(candidates, key=lambda r: r.rss)
+        if budget < max_nfev and any("model evaluations" in m for m in best.messages):  # continue the best one
+            previous = best
+            best = fit(previous.data, rn, model, method, gamma0=gamma0, r0=r0, K=K, law_parameters=law_parameters,
+                       exclude_below_critical=False, start=dict(previous.values), tol=tol, max_nfev=max_nfev)
+            best.nfev += previous.nfev
+            best.excluded = {**previous.excluded, **best.excluded}
+            best.messages = [m for m in previous.messages if "model evaluations" not in m] + best.messages
         best.seconds = time.perf_counter() - t_start
         if len(candidates) > 1:
             best.messages.append(f"best of {len(candidates)} fits from the basins of a grid search over alpha "
@@ -458,7 +470,7 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
             p, _ = evaluate(u, True)
             return (p - data.pressure) * weights, jacobian(u)
 
-        x, nfev, stop = _gauss_newton(both, u0, tol=tol)
+        x, nfev, stop = _gauss_newton(both, u0, tol=tol, max_nfev=max_nfev)
         success = not stop
     else:
         result = least_squares(residual, u0, jac="3-point", method="lm", ftol=tol, xtol=tol, gtol=tol, max_nfev=400)
