@@ -331,7 +331,7 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
         sector fits first, then full fits from the ``basins`` best of them); the best is returned.
     basins : int
         How many full-model fits to run from the best sector fits (method 'full'); each runs
-        with a budget of 12 model evaluations, and the best is then continued to convergence.
+        with a budget of 25 model evaluations, and the best is then continued to convergence.
     max_nfev : int
         Budget of full-model evaluations of the Gauss-Newton iteration.
 
@@ -378,7 +378,7 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
             starts = [dict(f.values) for f in firsts[:basins]]
         candidates = []
         failure = ""
-        budget = 12 if (method == "full" and len(starts) > 1) else max_nfev
+        budget = 25 if (method == "full" and len(starts) > 1) else max_nfev
         for guess in starts:
             try:
                 candidates.append(fit(data, rn, model, method, gamma0=gamma0, r0=r0, K=K, law_parameters=law_parameters,
