@@ -1,12 +1,13 @@
 """Least-squares fits of (K, gamma0, R0) to measured pressures, with uncertainties and model comparison.
 
 A study module (``shells`` inside functions only).  The fitted parameters are SI:
-K [N/m] (alpha = K / gamma0), gamma0 [N/m] and R0 [m]; any of them can be fixed.  The fit is
-``scipy.optimize.least_squares`` (trust-region reflective, in log parameters so that they stay
-positive) on the residuals r_i = (DeltaP_model,i - DeltaP_i) / s_i (s_i = pressure_err_Pa, or
-1 Pa if not given).  The full model uses the exact Jacobian (implicit-function theorem,
-:class:`~analysis.elastometry.models.FullModel`); the sphere and sector models, closed forms
-costing microseconds, use finite differences.
+K [N/m] (alpha = K / gamma0), gamma0 [N/m] and R0 [m]; any of them can be fixed.  The unknowns
+are the logarithms of the parameters (they stay positive); the residuals are
+r_i = (DeltaP_model,i - DeltaP_i) / s_i (s_i = pressure_err_Pa, or 1 Pa if not given).  The full
+model is fitted by Gauss-Newton with step halving and the exact Jacobian (implicit-function
+theorem, :class:`~analysis.elastometry.models.FullModel`); the sphere and sector models, closed
+forms costing microseconds, by ``scipy.optimize.least_squares`` (Levenberg-Marquardt) with finite
+differences.  Starts: a grid search over alpha and a fit from each basin (:func:`fit`).
 
 Standard errors: C = s^2 (J^T J)^-1 at the optimum, scaled by the residual variance
 s^2 = sum r_i^2 / (n - p) (so that they hold whether or not the given uncertainties are right);
