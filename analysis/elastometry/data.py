@@ -230,15 +230,22 @@ def write_csv(data: PressureData, path) -> pathlib.Path:
 
 # ---------------------------------------------------------------------- units (the one boundary)
 def reference_volume(rho):
-    """V0/R0^3 of the reference sector on a capillary of ratio rho: pi (2 + 3c - c^3)/3, c = sqrt(1 - rho^2)."""
-    c = np.sqrt(1.0 - np.asarray(rho, dtype=float) ** 2)
-    return np.pi * (2.0 + 3.0 * c - c ** 3) / 3.0
+    """V0/R0^3 of the reference sector on a capillary of ratio rho (``shells.geometry``); NaN for rho > 1.
+
+    A trial R0 below Rn (rho > 1) has no reference sector: NaN, which the fits reject.
+    """
+    from shells.geometry import reference_volume as volume
+
+    with np.errstate(invalid="ignore"):
+        return volume(np.asarray(rho, dtype=float))
 
 
 def reference_area(rho):
-    """A0/R0^2 of the reference sector: 2 pi (1 + c)."""
-    c = np.sqrt(1.0 - np.asarray(rho, dtype=float) ** 2)
-    return 2.0 * np.pi * (1.0 + c)
+    """A0/R0^2 of the reference sector (``shells.geometry``); NaN for rho > 1."""
+    from shells.geometry import reference_area as area
+
+    with np.errstate(invalid="ignore"):
+        return area(np.asarray(rho, dtype=float))
 
 
 def nondimensional_control(kind: str, control, r0: float, rn: float):
