@@ -12,6 +12,7 @@ INFO: special points, adaptations and the end of the branch).
 """
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 from typing import Dict, Generator, List, Optional, Set, Tuple
@@ -74,6 +75,12 @@ def check_start(options: Optional[ContinuationOptions]) -> ContinuationOptions:
     if not isinstance(options, ContinuationOptions):
         raise InvalidInputError(f"options must be a ContinuationOptions, got {type(options).__name__}")
     return options
+
+
+def _crossing_fraction(test: TestFunction, previous: PointState, new: PointState) -> float:
+    """Where along the step the test function's zero lies, by linear interpolation (in [0, 1])."""
+    a, b = test.value(previous), test.value(new)
+    return float(np.clip(a / (a - b), 0.0, 1.0)) if a != b else 0.5
 
 
 class _Tracer:
@@ -239,11 +246,30 @@ class _Tracer:
             ds = new_ds
 
     def special_points(self, previous: PointState, new: PointState, ds: float) -> List[Location]:
-        """Detect and locate all special points between two consecutive points, in order."""
-        locations = []
-        for test in self.tests:
-            if test.detected(previous, new):
-                locations.append(locate(test, previous, new, ds, self, self.options))
+        """Detect and locate all special points between two consecutive points, in order.
+
+        When one step crosses several (e.g. pressure targets 1e-2 ... 1e-6 in one step near a
+        limit), they are located nearest first, and each search starts from the last point
+        already located before its zero (the test function keeps its sign from ``previous``
+        up to there): a tighter bracket than the whole step, where a strongly curved test
+        function would send the augmented Newton elsewhere.
+        """
+        detected = [test for test in self.tests if test.detected(previous, new)]
+        detected.sort(key=lambda test: _crossing_fraction(test, previous, new))
+        locations: List[Location] = []
+        anchors = [(0.0, previous)]  # located points inside the step, by arclength
+        for test in detected:
+            start_s, start = 0.0, previous
+            side = test.value(previous) > 0.0
+            for s_anchor, anchor in anchors:
+                if (test.value(anchor) > 0.0) == side and s_anchor > start_s and test.detected(anchor, new):
+                    start_s, start = s_anchor, anchor
+            location = locate(test, start, new, ds - start_s, self, self.options)
+            if start_s:
+                location = dataclasses.replace(location, arclength=location.arclength + start_s)
+            locations.append(location)
+            if location.located:
+                anchors.append((location.arclength, location.state))
         return sorted(locations, key=lambda location: location.arclength)
 
     # ------------------------------------------------------------------ adaptation

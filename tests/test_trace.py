@@ -189,3 +189,15 @@ def test_bad_settings_raise():
         shells.trace(scene, pressure_stop=-1.0)
     with pytest.raises(ValueError, match="tol"):
         shells.trace(scene, tol=0.0)
+
+
+def test_targets_crossed_in_one_step_are_located_from_each_other():
+    """Near lambda_A,c of a Gibbs droploon one deflation step crosses the pressure targets 1e-2 ... 1e-6
+    at once; each is located from the one before it (not from the step's start, from where the
+    augmented Newton went astray: 15 rejected steps and ~10 s before)."""
+    tr = shells.trace(shells.Scene(shells.Gibbs(alpha=10.0), 0.5), stretch_max=1.5)
+    assert tr.deflation.statistics.get("rejected_location", 0) == 0
+    specials = [p for p in tr.deflation.points if p.special is not None]
+    pressures = [p.monitors["pressure"] for p in specials if p.label.startswith(("target:pressure", "event:pressure_low"))]
+    assert pressures == sorted(pressures, reverse=True) and len(pressures) == 5
+    assert abs(tr.dataset.attrs["critical_area_stretch"] - np.exp(-1.0 / 10.0)) < 1e-10
