@@ -112,6 +112,11 @@ def law_from_args(args):
     """
     import shells
 
+    return shells.law_from_name(args.model, args.alpha, **law_parameters_from_args(args))
+
+
+def law_parameters_from_args(args) -> dict:
+    """{parameter name: value} of the law flags given on the command line (checked against ``--model``)."""
     kwargs = {}
     for flag, users in _law_options().items():
         value = getattr(args, _dest(flag), None)
@@ -122,7 +127,7 @@ def law_from_args(args):
             owners = ", ".join(model for model, _ in users)
             raise ValueError(f"{flag} does not apply to --model {args.model} (it is a parameter of --model {owners})")
         kwargs[spec.name] = value
-    return shells.law_from_name(args.model, args.alpha, **kwargs)
+    return kwargs
 
 
 def make_scene(args):
@@ -298,6 +303,7 @@ def cmd_fit(args) -> int:
         data = elastometry.read_csv(args.data, args.columns)
         rn = args.rn
     result = elastometry.fit(data, rn, args.model, args.method, gamma0=args.gamma0, r0=args.r0,
+                             law_parameters=law_parameters_from_args(args) or None,
                              exclude_below_critical=not args.keep_all)
     print(result.summary())
     bond = None
@@ -481,6 +487,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--plot", type=_output_path, help="write the data, the three models and the residuals to this PNG")
     e.add_argument("--out", type=_output_path, default="fit.csv", help="results CSV (default: fit.csv); "
                    "the residuals go to <out>_residuals.csv and the dataset to <out>.nc")
+    add_law_arguments(e)  # the law's own parameters are given, not fitted
     e.set_defaults(func=cmd_fit)
 
     f = sub.add_parser("figures", help="regenerate the paper's figures from the package (PNG and PDF, and the data of each as netCDF beside it)")

@@ -243,3 +243,36 @@ def test_cli_fit_example(tmp_path, capsys):
     rows = {r.split(",")[0]: r.split(",") for r in (tmp_path / "fit.csv").read_text().splitlines()[1:]}
     K, se = float(rows["K"][1]), float(rows["K"][2])
     assert abs(K - 0.3) <= 2 * se
+
+
+@pytest.mark.parametrize("model,law_parameters", [
+    ("gibbs", None),
+    ("compressible-neo-hooke", {"shear_to_lame": 0.3}),
+    ("hooke", {"shear_ratio": 0.5}),
+    ("nonlinear-hooke", {"poisson": 0.3}),
+])
+def test_noise_free_full_fit_recovers_the_parameters_of_every_law(model, law_parameters):
+    """Every law of the package, its own parameters given (not fitted): K, gamma0, R0 to 1e-6."""
+    K, rn = 2.0 * GAMMA0, 0.5 * R0
+    data = synthetic_data(model, K, GAMMA0, R0, rn, stretch_min=1.02, stretch_max=2.5, inflation=7, deflation=4,
+                          law_parameters=law_parameters)
+    start = {"K": 1.03 * K, "gamma0": 0.98 * GAMMA0, "R0": 1.004 * R0}
+    # a Gibbs interface is a spherical cap with sigma = gamma0 + K ln(A/A0(R0)): gamma0 and R0
+    # enter only as gamma0 - K ln A0(R0), so one of them must be given
+    fixed = {"r0": R0} if model == "gibbs" else {}
+    result = fit(data, rn, model, "full", start=start, law_parameters=law_parameters, **fixed)
+    for name, truth in (("K", K), ("gamma0", GAMMA0), ("R0", R0)):
+        assert result.values[name] == pytest.approx(truth, rel=1e-6), (model, name)
+    if model == "gibbs":  # and with both free the fit says so instead of inventing standard errors
+        free = fit(data, rn, model, "full", start=start)
+        assert any("not identifiable" in note for note in free.messages)
+
+
+def test_cli_fit_takes_the_law_flags(tmp_path, capsys):
+    data = synthetic_data("nonlinear-hooke", 0.06, GAMMA0, R0, 0.5 * R0, stretch_min=1.02, stretch_max=2.0,
+                          inflation=6, deflation=0, law_parameters={"poisson": 0.3})
+    path = write_csv(data, tmp_path / "nlh.csv")
+    argv = ["fit", str(path), "--rn", "5e-4", "--model", "nonlinear-hooke", "--method", "sector", "--out", str(tmp_path / "f.csv")]
+    assert main(argv + ["--poisson", "0.3"]) == 0
+    assert main(argv + ["--shear-to-lame", "0.3"]) == 2  # a flag of another law: named error
+    assert "--shear-to-lame does not apply to --model nonlinear-hooke" in capsys.readouterr().err
