@@ -202,3 +202,23 @@ def test_bracketed_root_finds_roots_to_the_requested_tolerance():
     assert abs(bracketed_root(lambda x: x ** 3 - 2.0, 0.0, 2.0) - 2.0 ** (1 / 3)) < 4e-16
     assert abs(bracketed_root(lambda x: np.tanh(50.0 * (x - 0.3)), 0.0, 1.0) - 0.3) < 4e-16  # steep: bisection steps
     assert abs(bracketed_root(lambda x: np.exp(x) - 1e-3, -20.0, 5.0) - np.log(1e-3)) < 1e-14
+
+
+@pytest.mark.parametrize("kind,degree", [("legendre", 1), ("legendre", 2), ("legendre", 3), ("radau", 2)])
+def test_the_declared_order_of_a_scheme_is_the_observed_one(kind, degree):
+    """scheme(d, kind).order (documents and calibrates the error estimates) against measured convergence:
+    the eigenvalue (a global unknown) for Gauss-Legendre, the end slope of the oscillator for Radau
+    (the oscillator's slope is superconvergent under Gauss-Legendre, the eigenproblem does not
+    converge from zero under Radau)."""
+    from continuation.collocation import scheme
+
+    errors = []
+    for n in (4, 8):
+        if kind == "legendre":
+            bvp, _, theta, w = solve(EIGENPROBLEM, n, degree=degree, kind=kind)
+            errors.append(abs(bvp.output_values(w, theta)["eigenvalue"] - np.pi ** 2))
+        else:
+            bvp, _, theta, w = solve(OSCILLATOR, n, degree=degree, kind=kind, values={"k": 1.0})
+            errors.append(abs(bvp.output_values(w, theta)["slope_at_left"] - 1.0))
+    observed = np.log2(errors[0] / errors[1])
+    assert abs(observed - scheme(degree, kind).order) < 0.5, (observed, scheme(degree, kind).order)
