@@ -73,7 +73,23 @@ class CollocationScheme:
         return _lagrange_matrix(tuple(self.tau), np.atleast_1d(np.asarray(x, dtype=float)))
 
 
+_LAGRANGE_CACHE: "dict[tuple[object, ...], FloatArray]" = {}
+
+
 def _lagrange_matrix(nodes: Tuple[float, ...], x: FloatArray) -> FloatArray:
+    """Lagrange basis matrix, cached by (nodes, x): the same evaluation points recur every step
+    (profile grids, error-estimate meshes); the result is read-only."""
+    key = (nodes, x.shape, x.tobytes())
+    cached = _LAGRANGE_CACHE.get(key)
+    if cached is None:
+        if len(_LAGRANGE_CACHE) >= 512:
+            _LAGRANGE_CACHE.clear()
+        cached = _LAGRANGE_CACHE[key] = _lagrange_basis(nodes, x)
+        cached.setflags(write=False)
+    return cached
+
+
+def _lagrange_basis(nodes: Tuple[float, ...], x: FloatArray) -> FloatArray:
     points = np.asarray(nodes)
     n = len(points)
     out = np.ones((len(x), n))
