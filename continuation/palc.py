@@ -262,11 +262,14 @@ class _Tracer:
             start_s, start = 0.0, previous
             side = test.value(previous) > 0.0
             for s_anchor, anchor in anchors:
-                if (test.value(anchor) > 0.0) == side and s_anchor > start_s and test.detected(anchor, new):
+                value = test.value(anchor)
+                # strictly on the start's side (a zero at the anchor itself, e.g. a bound that
+                # coincides with a target, is located from the step's start as before)
+                if value != 0.0 and (value > 0.0) == side and s_anchor > start_s and test.detected(anchor, new):
                     start_s, start = s_anchor, anchor
             location = locate(test, start, new, ds - start_s, self, self.options)
-            if start_s:
-                location = dataclasses.replace(location, arclength=location.arclength + start_s)
+            if start_s:  # never before the anchor it was located from (keeps the order of the points)
+                location = dataclasses.replace(location, arclength=start_s + max(location.arclength, 0.0))
             locations.append(location)
             if location.located:
                 anchors.append((location.arclength, location.state))

@@ -201,3 +201,10 @@ def test_targets_crossed_in_one_step_are_located_from_each_other():
     pressures = [p.monitors["pressure"] for p in specials if p.label.startswith(("target:pressure", "event:pressure_low"))]
     assert pressures == sorted(pressures, reverse=True) and len(pressures) == 5
     assert abs(tr.dataset.attrs["critical_area_stretch"] - np.exp(-1.0 / 10.0)) < 1e-10
+
+
+def test_a_stretch_value_at_the_bound_is_recorded_with_the_bound():
+    """A target in lambda_A that coincides with stretch_max: both special points, the target first."""
+    tr = shells.trace(shells.Scene(shells.NeoHooke(alpha=10.0), 0.5), stretch_max=10.0, stretch_values=(2.0, 10.0), deflate=False)
+    labels = [str(label) for label in tr.dataset.special.values if label]
+    assert labels[-2:] == ["area_stretch=10", "stretch_max"]
