@@ -125,6 +125,24 @@ class BranchSettings:
 _PROBLEMS: dict = {}
 
 
+def branch_events(model, pressure_stop: float) -> Dict[str, tuple]:
+    """The events of a branch of ``model``: {name: (observable, value at which it fires)}."""
+    events = {
+        "pressure_low": ("pressure", pressure_stop),
+        # the apex stress is ~ DeltaP_hat R near the critical stretch: stop only well below
+        "apex_stress_low": ("apex_stress", 0.1 * pressure_stop),
+        # a membrane without bending stiffness cannot carry compression (it wrinkles): the
+        # branch ends where the smallest tension on the contour reaches zero
+        "compression_onset": ("min_tension", 0.0),
+    }
+    if not model.local:
+        # a uniform tension sigma vanishes only where DeltaP_hat = sigma / R does, so
+        # pressure_low always ends the branch first; the compression event would only be
+        # located (expensively, in vain) at the singular tension-free state beyond it
+        del events["compression_onset"]
+    return events
+
+
 class DroploonProblems:
     """The continuation problems of one scene, one per number of intervals (cached).
 
@@ -166,19 +184,7 @@ class DroploonProblems:
         bvp = compiled_bvp(self.scene.model, intervals, d.degree, d.scheme)
         # every declared observable is carried along the branch (lambda_A is the parameter itself)
         monitors = {name: name for name in bvp.observable_names if name != "area_stretch"}
-        events = {
-            "pressure_low": ("pressure", self.pressure_stop),
-            # the apex stress is ~ DeltaP_hat R near the critical stretch: stop only well below
-            "apex_stress_low": ("apex_stress", 0.1 * self.pressure_stop),
-            # a membrane without bending stiffness cannot carry compression (it wrinkles): the
-            # branch ends where the smallest tension on the contour reaches zero
-            "compression_onset": ("min_tension", 0.0),
-        }
-        if not self.scene.model.local:
-            # a uniform tension sigma vanishes only where DeltaP_hat = sigma / R does, so
-            # pressure_low always ends the branch first; the compression event would only be
-            # located (expensively, in vain) at the singular tension-free state beyond it
-            del events["compression_onset"]
+        events = branch_events(self.scene.model, self.pressure_stop)
         functions = CollocationFunctions(bvp.kernel, intervals, "target", monitors, events, evaluator=bvp.block_evaluator)
         # static condensation of the collocation Jacobian for every (bordered) factorisation of
         # the engine: u is the BVP unknown vector, so J_u is the BVP Jacobian (same pattern)
@@ -446,9 +452,8 @@ class Trace:
 
 # ---------------------------------------------------------------------------- tracing
 def stop_events(model, direction: int) -> frozenset:
-    """The events that end a branch of ``model`` in ``direction`` (only those the problem declares)."""
-    events = STOP_EVENTS[direction]
-    return events if model.local else events - {"compression_onset"}
+    """The events that end a branch of ``model`` in ``direction`` (only those its problem declares)."""
+    return STOP_EVENTS[direction] & frozenset(branch_events(model, 1.0))
 
 
 def _options(settings: BranchSettings, direction: int, flat: float, model) -> ContinuationOptions:

@@ -91,7 +91,7 @@ def predict_simple(method: str, model: str, law_parameters, K: float, gamma0: fl
     if method == "sector":
         rho = rn / r0
         x = sector_area_stretch(kind, control, r0, rn)
-        flat = rho ** 2 / reference_area(rho) * np.pi  # the flat disc's area over A0 (NaN for rho > 1)
+        flat = analytic.flat_disc_area_stretch(rho)
         x = np.maximum(x, flat * (1.0 + 1e-12))  # a volume > 0 is always above the flat disc
         return scale * np.asarray(analytic.sector_pressure(law, rho, x))
     raise ValueError(f"method must be 'sphere' or 'sector' here, got {method!r}")
