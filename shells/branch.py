@@ -200,6 +200,8 @@ class _MeshController:
         self.settings = settings
         self.last_error = 0.0
         self.progress = progress
+        #: (mesh, u, refined solution) of the last point whose refined problem was solved
+        self._last_refined: Optional[tuple] = None
         ref = problems.scene.reference
         #: normalised arclengths of the recorded profiles (graded towards the rim)
         self.profile_grid = graded_mesh(settings.profile_points - 1, ref.rho, ref.length)
@@ -216,9 +218,22 @@ class _MeshController:
         tol = self.settings.tol
         return max(errors["curve"] / tol, errors["apex_stress"] / (tol + self.apex_rtol * abs(apex_stress)))
 
+    def _refined_start(self, disc, u):
+        """A start for the refined problem at ``u``: the last point's refined solution moved by the change of u.
+
+        None unless the last estimated point lies on the same mesh (then the refined meshes coincide).
+        """
+        last = self._last_refined
+        if last is None or not np.array_equal(last[0], disc.nodes):
+            return None
+        _, u_last, w_fine_last = last
+        return lambda fine: w_fine_last + disc.prolongate(u - u_last, fine)
+
     def point_callback(self, u, p, theta):
         disc = self.problems.discretised(self.problems.nodes(theta))
-        errors = estimate_errors_at(disc, u, p)
+        errors = estimate_errors_at(disc, u, p, fine_start=self._refined_start(disc, u))
+        if errors.get("refined") is not None:  # carried along the branch (see _refined_start)
+            self._last_refined = (disc.nodes.copy(), u.copy(), errors["refined"][1])
         outputs = errors.get("outputs") or disc.outputs(u, disc.theta("area_stretch", p))
         self.last_error = self._worst(errors, outputs["apex_stress"])
         if outputs["min_tension"] < -self.settings.tol:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -586,7 +586,8 @@ def estimate_pressure_error(sol: Solution) -> float:
     return estimate_errors_at(sol.discretised, sol.w, sol.area_stretch)["pressure"]
 
 
-def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: float) -> dict:
+def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: float,
+                       fine_start: Optional[Callable[[Discretised], np.ndarray]] = None) -> dict:
     """A posteriori errors of an equilibrium from a solve on the mesh with every interval split in two.
 
     Returns a dict with
@@ -605,6 +606,12 @@ def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: fl
     solved (ill-conditioned where the branch is vertical), the refined problem is solved at the
     same pressure and the difference in lambda_A is converted with the slope.  All values are
     nan if both fail.
+
+    ``fine_start(fine)``, if given, returns another starting point for the refined problem
+    (the refined solution of a neighbouring point on the branch carried along it), tried when
+    the interpolated ``w`` does not lead to the refined solution: near a tension-free state
+    (DeltaP_hat -> 0 on small capillaries) the interpolated polynomials leave residuals of
+    O(10) on the refined mesh and Newton does not converge from them.
     """
     theta = discretised.theta("area_stretch", area_stretch)
     coarse = discretised.outputs(w, theta)
@@ -622,9 +629,12 @@ def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: fl
             fine_outputs, refined = w1_outputs, (fine, w1)
             slopes = _sensitivity(fine, w0, theta_fine, lu, pressure_only=True)
     if fine_outputs is None:
-        fine_sol = solve_discretised(fine, "area_stretch", area_stretch, w0, tol=1e-12, max_iter=20)
-        if fine_sol.converged:
-            fine_outputs, refined = fine_sol._outputs, (fine, fine_sol.w)
+        starts = (lambda: w0, lambda: fine_start(fine)) if fine_start is not None else (lambda: w0,)
+        for start in starts:
+            fine_sol = solve_discretised(fine, "area_stretch", area_stretch, start(), tol=1e-12, max_iter=20)
+            if fine_sol.converged:
+                fine_outputs, refined = fine_sol._outputs, (fine, fine_sol.w)
+                break
     if slopes is None:
         try:
             _, jac_coarse = discretised.evaluate(w, theta)

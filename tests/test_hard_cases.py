@@ -121,10 +121,10 @@ def test_stretch_below_the_critical_stretch_fails_with_a_named_reason():
 # --- every law at the corners of (alpha, rho) (the whole grid: benchmarks/hard_cases.py) ---------
 EVERY_LAW = ("gibbs", "neo-hooke", "compressible-neo-hooke", "hooke", "nonlinear-hooke")
 #: measured gaps, reported by Trace.warnings() and in the issue notes (not hidden)
-KNOWN_GAPS = {
-    ("neo-hooke", 1e-2, 0.02): "the 2N error-estimate solve fails at the 7 points with DeltaP_hat < 1e-5 "
-                               "(lambda_A within 1.4e-7 of the critical stretch 0.149215): no error estimate there",
-}
+#: cases with a known gap: a strict xfail each (closed gaps are removed; none open today.  The last,
+#: neo-Hooke alpha = 1e-2, rho = 0.02, had no error estimate at the 7 points with DeltaP_hat < 1e-5
+#: until the refined solution was carried along the branch: test_refined_problem_carried_along_the_branch)
+KNOWN_GAPS: dict = {}
 
 
 @pytest.mark.slow
@@ -179,3 +179,48 @@ def test_a_pressure_maximum_found_on_a_coarse_mesh_is_located_again_within_toler
     # it is the maximum of the fine solution too (before the polish the fine slope there was -0.015)
     assert abs(fine.sensitivity()["pressure"]) < 1e-3
     assert not tr.warnings()
+
+
+def test_refined_problem_carried_along_the_branch():
+    """Near a tension-free state the error estimate's refined problem is continued along the branch.
+
+    Neo-Hooke alpha = 1e-2 on a capillary of rho = 0.02: within 1.4e-7 of the critical stretch
+    (DeltaP_hat < 1e-5, tensions ~1e-7) the interpolated solution leaves residuals of O(10) on
+    the refined mesh and Newton fails from it; the last point's refined solution, moved by the
+    change of u, converges.  Every point gets a finite estimate, and the estimates of the last
+    points agree with the true error within 10x: the reference is a solve on one fixed mesh of
+    4 x 54 equidistributed intervals carried along the last points the same way (Newton from
+    the interpolated solution fails there too).
+    """
+    from shells.collocation import Discretised, adapted_nodes
+    from shells.solve import DEFAULT_DISCRETISATION, solve_discretised
+
+    scene = shells.Scene(shells.NeoHooke(alpha=1e-2), 0.02)
+    tr = shells.trace(scene, stretch_max=1.2)
+    ds = tr.dataset
+    assert np.all(np.isfinite(ds.error_estimate.values))
+    assert float(ds.pressure.min()) <= 1.0001e-6  # the deflation reached the tension-free end
+
+    def on_mesh(pt):
+        nodes = np.asarray(pt.arrays["mesh"])
+        return Discretised(scene, DEFAULT_DISCRETISATION.with_mesh(nodes), nodes)
+
+    points = tr.deflation.points[-14:]
+    first = on_mesh(points[0])
+    fine_nodes = adapted_nodes(first, points[0].u, 4 * 54)
+    fine = Discretised(scene, DEFAULT_DISCRETISATION.with_mesh(fine_nodes), fine_nodes)
+    reference, moved_from, checked = None, None, 0
+    for pt in points:
+        disc = on_mesh(pt)
+        here = disc.prolongate(pt.u, fine)
+        start = here if reference is None else reference + (here - moved_from)
+        sol = solve_discretised(fine, "area_stretch", pt.p, start, tol=1e-12, max_iter=40)
+        if not sol.converged:  # (rounding can stall it above tol: that point is not checked)
+            continue
+        reference, moved_from = sol.w, here
+        pressure = disc.outputs(pt.u, disc.theta("area_stretch", pt.p))["pressure"]
+        true, estimate = abs(pressure - sol.pressure), pt.callback_values["error_estimate"]
+        if pressure < 1e-5 and true > 1e-13:  # the points that had no estimate before
+            assert 0.1 * true <= estimate <= 10.0 * true, (pt.p, estimate, true)
+            checked += 1
+    assert checked >= 5
