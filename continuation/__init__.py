@@ -81,6 +81,7 @@ from .problem import Problem
 from .results import (
     Branch,
     BranchPoint,
+    RejectSpecialPoint,
     SpecialKind,
     SpecialLabel,
     SpecialPoint,
@@ -97,6 +98,7 @@ __all__ = [
     "natural_continuation",
     "natural_steps",
     "ContinuationRun",
+    "RejectSpecialPoint",
     "StopContinuation",
     "PointCallback",
     "PolishHook",

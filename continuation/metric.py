@@ -1,13 +1,13 @@
 """The weighted inner product that defines the arclength (Keller's theta-weighting)."""
 from __future__ import annotations
 
-from typing import Optional, Union
+from typing import Any, Callable, Optional, Union
 
 import numpy as np
 
 from ._typing import ArrayLike, FloatArray
 
-__all__ = ["ArclengthMetric"]
+__all__ = ["ArclengthMetric", "weights_for"]
 
 
 class ArclengthMetric:
@@ -50,3 +50,20 @@ class ArclengthMetric:
         """The linear form ``x -> <tangent, x>`` as a row vector (W tangent)."""
         row: FloatArray = self.weights * tangent
         return row
+
+
+def weights_for(u_weights: Union[None, float, ArrayLike, Callable[[Any], ArrayLike]],
+                problem: Any) -> Union[None, float, ArrayLike]:
+    """The u weights of ``problem``: ``u_weights(problem)`` if it is callable, else ``u_weights``.
+
+    A callable follows the problem through adaptations that change its unknowns (it is called
+    for every problem the run meets); its result must be a positive array of length
+    ``problem.n`` (or a positive float).
+    """
+    if not callable(u_weights):
+        return u_weights
+    weights = np.asarray(u_weights(problem), dtype=float)
+    if weights.ndim > 1 or (weights.ndim == 1 and weights.size != problem.n) or not np.all(np.isfinite(weights)) \
+            or np.any(weights <= 0):
+        raise ValueError(f"u_weights({problem!r}) must return a positive float or {problem.n} positive floats")
+    return weights

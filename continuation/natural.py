@@ -19,7 +19,7 @@ import numpy as np
 from ._typing import ArrayLike, FloatArray
 from .errors import InvalidInputError, SingularMatrixError
 from .hooks import Hooks, PointCallback
-from .metric import ArclengthMetric
+from .metric import ArclengthMetric, weights_for
 from .newton import natural_newton
 from .options import ContinuationOptions
 from .palc import check_start, validate_run
@@ -36,7 +36,7 @@ logger = logging.getLogger(__name__)
 def _iterate(recorder: BranchRecorder, u0: FloatArray, p_values: FloatArray,
              options: ContinuationOptions) -> Generator[BranchPoint, None, None]:
     problem, theta, branch = recorder.problem, recorder.theta, recorder.branch
-    metric = ArclengthMetric(problem.n, options.u_weights, options.p_weight)
+    metric = ArclengthMetric(problem.n, weights_for(options.u_weights, problem), options.p_weight)
     settings = options.newton
     clock_total = time.perf_counter()
     u = u0

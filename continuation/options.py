@@ -17,11 +17,11 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any, Collection, Dict, Mapping, NoReturn, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Collection, Dict, Mapping, NoReturn, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from ._typing import FloatArray
+from ._typing import ArrayLike, FloatArray
 from .errors import InvalidOptionError
 
 __all__ = ["ContinuationOptions", "NewtonSettings", "LocateSettings", "PERMC_SPECS"]
@@ -200,7 +200,9 @@ class ContinuationOptions:
         ``<a, b> = sum(u_weights * a_u * b_u) + p_weight * a_p * b_p``.
         ``None`` means ``1 / n`` (the u part is then a mean square and does not swamp p);
         a float is a uniform weight; an array must have length n (after an adaptation that
-        changes n, an array of the wrong length falls back to ``1 / n``).
+        changes n, an array of the wrong length falls back to ``1 / n``); a callable
+        ``u_weights(problem) -> array (n,)`` gives the weights of every problem the run meets
+        (it follows adaptations that change the unknowns).
     p_weight : float
         Weight of p in the arclength inner product.
     initial_tangent : None or array of length n + 1
@@ -253,7 +255,7 @@ class ContinuationOptions:
     bisection_max_iter: int = 80
     max_angle: float = 30.0
     max_step_ratio: float = 0.5
-    u_weights: Union[None, float, FloatArray] = None
+    u_weights: Union[None, float, FloatArray, Callable[[Any], ArrayLike]] = None
     p_weight: float = 1.0
     initial_tangent: Optional[FloatArray] = None
     detect_folds: bool = True
@@ -312,7 +314,7 @@ class ContinuationOptions:
             _fail(owner, "max_angle", "must be an angle in degrees in (0, 180]", self.max_angle)
         store("max_step_ratio", _check_positive(owner, "max_step_ratio", self.max_step_ratio))
 
-        if self.u_weights is not None:
+        if self.u_weights is not None and not callable(self.u_weights):
             weights = np.asarray(self.u_weights, dtype=float)
             if weights.ndim > 1 or weights.size == 0 or not np.all(np.isfinite(weights)) or np.any(weights <= 0):
                 _fail(owner, "u_weights", "must be None, a positive float or a 1-D array of positive floats",

@@ -24,12 +24,22 @@ from .constraints import ArclengthConstraint
 from .errors import InvalidInputError, InvalidOptionError, SingularMatrixError
 from .events import Location, TestFunction, build_test_functions, locate
 from .hooks import AdaptationTest, AdaptHook, Hooks, PointCallback, PolishHook
-from .metric import ArclengthMetric
+from .metric import ArclengthMetric, weights_for
 from .newton import NewtonResult, bordered_newton, natural_newton
 from .options import ContinuationOptions
 from .predictor import compute_tangent, tangent_predictor
 from .problem import Problem
-from .results import Branch, BranchPoint, SpecialKind, SpecialLabel, SpecialPoint, StopContinuation, StopReason
+from .results import (
+    MAX_REJECTIONS,
+    Branch,
+    BranchPoint,
+    RejectSpecialPoint,
+    SpecialKind,
+    SpecialLabel,
+    SpecialPoint,
+    StopContinuation,
+    StopReason,
+)
 from .run import BranchRecorder, ContinuationRun
 from .state import PointState
 from .stepcontrol import grow_step, shrink_step, step_rejection
@@ -96,7 +106,7 @@ class _Tracer:
         self.targets_reached: Set[str] = set()
         self.problem = problem
         self.theta = theta
-        self.metric = ArclengthMetric(problem.n, options.u_weights, options.p_weight)
+        self.metric = ArclengthMetric(problem.n, weights_for(options.u_weights, problem), options.p_weight)
         self.tests: List[TestFunction] = []
         self.target_names: Set[str] = set()
         self._set_problem(problem, theta)
@@ -105,7 +115,7 @@ class _Tracer:
     def _set_problem(self, problem: Problem, theta: FloatArray) -> None:
         self.problem = problem
         self.theta = theta
-        self.metric = ArclengthMetric(problem.n, self.options.u_weights, self.options.p_weight)
+        self.metric = ArclengthMetric(problem.n, weights_for(self.options.u_weights, problem), self.options.p_weight)
         self.tests = build_test_functions(problem, self.options)
         self.target_names = {t.label for t in self.tests if t.kind is SpecialKind.TARGET}
         self.recorder.set_problem(problem, theta)
@@ -285,6 +295,13 @@ class _Tracer:
             due = bool(hooks.needs_adaptation(state.u, state.p, self.theta))
         if not due:
             return state
+        return self.adapt(state)
+
+    def adapt(self, state: PointState) -> PointState:
+        """Replace the problem by the adapt hook's at ``state`` (the last recorded point) and re-converge."""
+        options, hooks = self.options, self.hooks
+        if hooks.adapt is None:
+            return state
         clock = time.perf_counter()
         output = hooks.adapt(state.u.copy(), state.p, state.tangent.copy(), self.theta.copy())
         if output is None:
@@ -356,7 +373,7 @@ class _Tracer:
                         yielded += 1
                         yield points[yielded - 1]
                     ds = options.ds
-                    n_steps = 0
+                    n_steps = rejections = 0
                     while True:
                         if n_steps >= options.max_steps:
                             raise _Stop(StopReason.MAX_STEPS, f"max_steps={options.max_steps} accepted steps done")
@@ -377,11 +394,29 @@ class _Tracer:
                             n_steps -= 1
                             ds = ds_used * options.ds_shrink
                             continue
-                        for location in locations:
-                            reason = self.record_special(location)
-                            if reason is not None:
-                                raise _Stop(reason, f"{location.test.kind.value} {location.test.name!r} reached at "
-                                                    f"p={location.state.p:.10g}")
+                        recorded, specials = len(points), len(self.branch.special_points)
+                        try:
+                            for location in locations:
+                                reason = self.record_special(location)
+                                if reason is not None:
+                                    raise _Stop(reason, f"{location.test.kind.value} {location.test.name!r} reached "
+                                                        f"at p={location.state.p:.10g}")
+                        except RejectSpecialPoint as rejection:
+                            # the polish hook did not confirm a special point: refine at the step's
+                            # start and retry the step (the point is not kept)
+                            del points[recorded:], self.branch.special_points[specials:]
+                            rejections += 1
+                            self.statistics["rejected_special"] = self.statistics.get("rejected_special", 0) + 1
+                            self.statistics["retries"] += 1
+                            if rejections > MAX_REJECTIONS or hooks_adapt_missing(self.hooks):
+                                raise _Stop(StopReason.CALLBACK, f"special point rejected {rejections} times in a row "
+                                                                 f"at p={state.p:.10g}: {rejection}")
+                            state = self.adapt(state)
+                            n_steps -= 1
+                            ds = max(ds_used * options.ds_shrink, options.ds_min)
+                            continue
+                        if locations:  # special points kept: a later rejection counts afresh
+                            rejections = 0
                         self.record(new, ds_used)
                         logger.debug("step %5d  p=%.10g  ds=%.3e  newton=%d  |F|=%.2e", n_steps, new.p, ds_used,
                                      new.newton_iterations, new.residual_norm)
@@ -418,6 +453,10 @@ class _Tracer:
         for _ in self.iterate(u0, p0, direction):
             pass
         return self.branch
+
+
+def hooks_adapt_missing(hooks: Hooks) -> bool:
+    return hooks.adapt is None
 
 
 def _checked_start(problem: Problem, u0: ArrayLike, p0: float, options: ContinuationOptions,

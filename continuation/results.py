@@ -60,6 +60,21 @@ class StopContinuation(Exception):
     with :attr:`StopReason.CALLBACK`; the exception message becomes the stop message."""
 
 
+class RejectSpecialPoint(Exception):
+    """Raise from the ``polish`` hook when a located special point is an artefact of the
+    discretisation (a finer one does not confirm it).
+
+    The engine drops the special points recorded in that step, calls the ``adapt`` hook at the
+    step's start (the hook should refine: the one raising knows what it rejected), and retries
+    the step with a shorter arclength step.  After :data:`MAX_REJECTIONS` rejections in a row
+    the branch ends with :attr:`StopReason.CALLBACK` and the message of the last one.
+    """
+
+
+#: rejections of special points in a row (no accepted step between them) before the branch ends
+MAX_REJECTIONS = 4
+
+
 @dataclass(frozen=True)
 class SpecialLabel:
     """What a special point is, where it was located and how precisely (immutable).

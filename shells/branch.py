@@ -36,6 +36,7 @@ from continuation import (
     LocateSettings,
     NewtonSettings,
     Problem,
+    RejectSpecialPoint,
     SpecialKind,
     continuation,
 )
@@ -55,6 +56,7 @@ from .solve import (
     estimate_errors_at,
     pressure_extremum_near,
     solve_discretised,
+    tension_zero_near,
 )
 from .table import Table
 
@@ -202,6 +204,11 @@ class _MeshController:
         self.progress = progress
         #: (mesh, u, refined solution) of the last point whose refined problem was solved
         self._last_refined: Optional[tuple] = None
+        #: lambda_A of the point before the last recorded one (a special point's step start)
+        self._step_start = 1.0
+        self._last_p = 1.0
+        #: set when a rejected special point asks the next adaptation to refine
+        self._refine_next = False
         ref = problems.scene.reference
         #: normalised arclengths of the recorded profiles (graded towards the rim)
         self.profile_grid = graded_mesh(settings.profile_points - 1, ref.rho, ref.length)
@@ -230,6 +237,7 @@ class _MeshController:
         return lambda fine: w_fine_last + disc.prolongate(u - u_last, fine)
 
     def point_callback(self, u, p, theta):
+        self._step_start, self._last_p = self._last_p, float(p)
         disc = self.problems.discretised(self.problems.nodes(theta))
         errors = estimate_errors_at(disc, u, p, fine_start=self._refined_start(disc, u))
         if errors.get("refined") is not None:  # carried along the branch (see _refined_start)
@@ -267,6 +275,9 @@ class _MeshController:
         problems = self.problems
         current = problems.discretised(problems.nodes(theta))
         intervals = len(current.nodes) - 1
+        if self._refine_next:  # asked by a rejected special point (see _confirm_onset)
+            self._refine_next = False
+            intervals = min(self.settings.max_intervals, int(math.ceil(1.5 * intervals)))
         disc, w = current, u
         for _ in range(8):
             nodes = adapted_nodes(disc, w, intervals)
@@ -306,6 +317,8 @@ class _MeshController:
             start = prolongate(disc, w, candidate)
             if control == "pressure_extremum":  # a pressure fold: located again on the new mesh
                 trial = pressure_extremum_near(candidate, start, target)
+            elif control == "compression_onset":  # min tension = 0: located again on the new mesh
+                trial = tension_zero_near(candidate, start, target, toward=self._step_start)
             else:
                 trial = solve_discretised(candidate, control, target, start, tol=1e-11, max_iter=40)
             if trial is None or not trial.converged:
@@ -313,7 +326,8 @@ class _MeshController:
             disc, w, sol = candidate, trial.w, trial
             errors = estimate_errors_at(disc, w, sol.area_stretch)
             best = errors
-            if self._worst(errors, sol.apex_stress) <= 1.0 or intervals >= self.settings.max_intervals:
+            located = control != "compression_onset" or self._onset_resolved(errors, sol.apex_stress)
+            if (self._worst(errors, sol.apex_stress) <= 1.0 and located) or intervals >= self.settings.max_intervals:
                 break
         if best is None:
             return False
@@ -323,6 +337,7 @@ class _MeshController:
             point.callback_values,
             error_estimate=errors["pressure"], curve_error=errors["curve"], area_stretch_error=errors["area_stretch"],
             apex_stress_error=errors["apex_stress"], volume_error=errors["volume_stretch"], intervals=float(intervals),
+            min_tension=float(sol.min_tension),
         )
         point.callback_values.update(recorded_measures(disc, w, sol.area_stretch, errors))
         # the tangent on the new mesh from the tangent system there (not prolongated: the
@@ -337,9 +352,44 @@ class _MeshController:
         point.special = dataclasses.replace(point.special, p=float(point.p))
         return True
 
+    #: a compression onset whose refined solution has a smallest tension above this fraction of
+    #: the apex tension is not confirmed: an under-resolved mesh crossed zero spuriously
+    ONSET_CONFIRM = 1e-2
+    #: a located onset is accepted when the refined solution's smallest tension is within this
+    #: fraction of the apex tension of zero (else it is located again on finer meshes)
+    ONSET_TOL = 1e-4
+
+    def _onset_resolved(self, errors: dict, apex_stress: float) -> bool:
+        refined = errors.get("refined_outputs")
+        return refined is not None and abs(refined["min_tension"]) <= self.ONSET_TOL * abs(apex_stress)
+
+    def _confirm_onset(self, point) -> None:
+        """Reject a compression onset that the refined mesh does not confirm (the engine then refines and retries).
+
+        Near the critical stretch of a stiff skin (neo-Hooke alpha = 1e3) the smallest tension
+        on a coarse mesh can cross zero where the resolved solution is in tension throughout.
+        """
+        disc = self.problems.discretised(self.problems.nodes(point.theta))
+        errors = estimate_errors_at(disc, point.u, point.p)
+        refined = errors.get("refined_outputs")
+        if refined is None or len(disc.nodes) - 1 >= self.settings.max_intervals:
+            return
+        apex = abs(float(refined["apex_stress"]))
+        if refined["min_tension"] > self.ONSET_CONFIRM * apex:
+            self._refine_next = True
+            raise RejectSpecialPoint(
+                f"compression onset at lambda_A = {point.p:.10g} not confirmed: the smallest tension is "
+                f"{refined['min_tension']:.3e} (apex {apex:.3e}) on the mesh with every interval halved")
+
     def polish_special(self, point) -> None:
         """Engine hook: bring a special point whose error estimate exceeds tol within it (see :meth:`polish`)."""
         settings = self.settings
+        if point.is_special(SpecialKind.EVENT, "compression_onset"):
+            self._confirm_onset(point)  # may raise RejectSpecialPoint
+            errors = estimate_errors_at(self.problems.discretised(self.problems.nodes(point.theta)), point.u, point.p)
+            if not self._onset_resolved(errors, errors["outputs"]["apex_stress"] if errors.get("outputs") else 1.0):
+                self.polish(point, "compression_onset", point.p)
+                return
         exact_stop = point.is_special(SpecialKind.EVENT, "pressure_low")  # pin the end exactly at DeltaP_hat = pressure_stop
         if point.callback_values.get("curve_error", 0.0) <= settings.tol and not exact_stop:
             return
@@ -350,7 +400,7 @@ class _MeshController:
         elif point.is_special(SpecialKind.FOLD, "pressure"):
             self.polish(point, "pressure_extremum", point.p)
         elif (point.is_special(SpecialKind.TARGET, "p") or point.is_special(SpecialKind.BOUND)
-              or point.is_special(SpecialKind.EVENT, "compression_onset")):
+              or point.is_special(SpecialKind.EVENT, "compression_onset")):  # (onset resolved, error > tol)
             self.polish(point, "area_stretch", point.p)
 
 

@@ -330,7 +330,7 @@ def _shape_model(law_type: Type[Law], law: Law) -> BVPModel:
             "contour_length": "deformed meridian length L from the apex to the rim",
             "apex_height": "height of the apex above the capillary plane",
             "first_integral_error": "max |sigma_s sin psi - DeltaP_hat r| over the collocation points",
-            "min_tension": "smallest tension at the collocation points (< 0: compression)",
+            "min_tension": "smallest tension at the collocation points and the rim (< 0: compression)",
             "anisotropy_mean": "mean stretch anisotropy (1/L0) int_0^L0 (lambda_s/lambda_phi - 1) ds0",
             "lambda_s_std": "standard deviation of lambda_s over s0 in [0, L0] (uniform weight)",
             "lambda_phi_std": "standard deviation of lambda_phi over s0 in [0, L0] (uniform weight)",

@@ -287,13 +287,18 @@ def _newton(discretised: Discretised, w0, theta, tol, max_iter):
     return newton(discretised.evaluate, w0, theta, tol=tol, max_iter=max_iter, linear_solver=discretised.linear_solver)
 
 
-def solve_discretised(discretised: Discretised, control: str, target: float, w0, *, tol=1e-11, max_iter=40) -> Solution:
-    """Newton from ``w0`` for one control value; returns a Solution (possibly not converged)."""
+def solve_discretised(discretised: Discretised, control: str, target: float, w0, *, tol=1e-11, max_iter=40,
+                      allow_compression: bool = False) -> Solution:
+    """Newton from ``w0`` for one control value; returns a Solution (possibly not converged).
+
+    A solution with compressive tension somewhere is not converged, unless ``allow_compression``
+    (for locating the onset of compression from both sides).
+    """
     theta = discretised.theta(control, target)
     result = _newton(discretised, w0, theta, tol, max_iter)
     sol = Solution(discretised, result.w, theta, control, target, result.converged, result.iterations, result.message)
     tension = sol._outputs["min_tension"]
-    if sol.converged and tension < 0:
+    if sol.converged and tension < 0 and not allow_compression:
         # a membrane cannot carry compression (it buckles); with positive pressure and apex
         # stress this signals an under-resolved corner near the critical stretch (a spurious
         # discrete solution) or a state beyond the critical stretch: never report it as converged
@@ -408,6 +413,53 @@ def pressure_extremum_near(discretised: Discretised, w: np.ndarray, area_stretch
         return None
     w_found, area, _ = found
     return solve_discretised(discretised, "area_stretch", area, w_found, tol=1e-11, max_iter=40)
+
+
+def tension_zero_near(discretised: Discretised, w: np.ndarray, area_stretch: float, toward: float,
+                      tol: float = 1e-12):
+    """The solution where the smallest tension vanishes (the onset of compression) near ``area_stretch``, or None.
+
+    For re-locating a compression onset found on another mesh (``w``: a start near it).  The
+    zero is bracketed by steps growing from ``area_stretch``: towards ``toward`` (the side where
+    the contour is in tension, e.g. the start of the continuation step) if the smallest tension
+    is negative here, away from it if positive; then located by the Illinois method on
+    lambda_A -> min tension, each evaluation a solve warm-started from the nearest one.
+    """
+    def at(lam, start):
+        sol = solve_discretised(discretised, "area_stretch", lam, start, tol=1e-11, max_iter=40, allow_compression=True)
+        return sol if sol.converged else None
+
+    here = at(area_stretch, w)
+    if here is None or abs(here.min_tension) <= tol:
+        return here
+    side = np.sign(toward - area_stretch) * (1.0 if here.min_tension < 0 else -1.0)
+    h = max(1e-4 * abs(toward - area_stretch), 1e-12)
+    near, far = here, None
+    for _ in range(12):
+        trial = at(near.area_stretch + side * h, near.w)
+        if trial is None:
+            return None
+        if np.sign(trial.min_tension) != np.sign(here.min_tension):
+            far = trial
+            break
+        near, h = trial, 4.0 * h
+    if far is None:
+        return None
+    fa, fb = near.min_tension, far.min_tension
+    for _ in range(60):
+        lam = (near.area_stretch * fb - far.area_stretch * fa) / (fb - fa)
+        trial = at(lam, near.w if abs(lam - near.area_stretch) < abs(lam - far.area_stretch) else far.w)
+        if trial is None:
+            return None
+        fm = trial.min_tension
+        if abs(fm) <= tol or abs(far.area_stretch - near.area_stretch) <= 1e-15 * abs(lam):
+            return trial
+        if np.sign(fm) == np.sign(fb):
+            far, fb = trial, fm
+            fa *= 0.5  # Illinois: the end that stays is weighted down
+        else:
+            near, fa = trial, fm
+    return trial
 
 
 def solve(

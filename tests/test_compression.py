@@ -35,6 +35,15 @@ def test_the_onset_of_compression_is_located_and_ends_the_branch(nonlinear_hooke
     sol = shells.solve(tr.scene, area_stretch=float(ds.area_stretch[i]) * 0.99, raise_on_failure=False)
     assert sol.min_tension < 0
     assert np.isnan(ds.attrs["critical_area_stretch"]) and "compression" in ds.attrs["critical_note"]
+    # the onset is resolved: on the mesh with every interval halved the smallest tension there is
+    # within 1e-4 of the apex tension of zero (it was -8e-3 of it while the rim was left out)
+    from shells.collocation import Discretised
+    from shells.solve import DEFAULT_DISCRETISATION, estimate_errors_at
+
+    nodes = np.asarray(last.arrays["mesh"])
+    disc = Discretised(tr.scene, DEFAULT_DISCRETISATION.with_mesh(nodes), nodes)
+    refined = estimate_errors_at(disc, last.u, last.p)["refined_outputs"]
+    assert abs(refined["min_tension"]) <= 1e-4 * abs(refined["apex_stress"])
 
 
 def test_the_summary_and_the_cli_say_which_end_was_reached(nonlinear_hooke, tmp_path, capsys):
@@ -51,3 +60,43 @@ def test_tensile_branches_do_not_stop_for_compression():
     assert tr.dataset.attrs["deflation_stop_reason"] == "event"
     assert np.isfinite(tr.dataset.attrs["critical_area_stretch"])
     assert float(tr.dataset.min_tension.min()) > 0
+
+
+def test_the_rim_is_part_of_the_smallest_tension():
+    """The capsule-code Hooke law at alpha = 0.1 on a wide capillary goes into compression at the rim.
+
+    The smallest tension was taken over the collocation points only (Gauss points exclude the
+    ends): the rim's circumferential tension went negative unnoticed and the branch deflated to
+    DeltaP_hat = 1e-6.  Now the rim counts, the onset is found there, and no
+    stored profile (which includes the rim) is compressed beyond the accuracy of the onset.
+    """
+    tr = shells.trace(shells.Scene(shells.NonlinearHooke(alpha=0.1), 0.95), stretch_max=1.2)
+    ds = tr.dataset
+    assert ds.attrs["deflation_stop_reason"] == "compression" and ds.special.values[0] == "compression_onset"
+    i = int(np.argmin(ds.area_stretch.values))
+    sigma_phi = ds.sigma_phi.values[i]
+    assert int(np.nanargmin(sigma_phi)) == sigma_phi.size - 1  # the smallest tension sits at the rim
+    scale = float(ds.apex_stress[i])
+    assert float(np.nanmin(ds.sigma_phi.values)) >= -5e-5 * scale and float(np.nanmin(ds.sigma_s.values)) > 0
+    assert float(ds.pressure.min()) > 1e-3  # it stopped long before DeltaP_hat -> 0
+
+
+@pytest.mark.slow
+def test_a_compression_onset_the_refined_mesh_does_not_confirm_is_rejected():
+    """Neo-Hooke alpha = 1e3, rho = 0.5 stays in tension down to DeltaP_hat -> 0.
+
+    On a 16-interval mesh one deflation step near the critical stretch crossed min tension = 0
+    (lambda_A = 0.99903, DeltaP_hat = 0.028) where the solution on the mesh with every interval
+    halved has min tension 0.025 (0.88 of the apex tension): the branch used to end there as
+    "compression" with no critical stretch.  The onset is now rejected, the mesh refined, the
+    step retried, and the branch reaches DeltaP_hat = 1e-6 at the critical stretch of the
+    independent limit problem.
+    """
+    law = shells.NeoHooke(alpha=1e3)
+    tr = shells.trace(shells.Scene(law, 0.5), stretch_max=1.2)
+    ds = tr.dataset
+    assert tr.deflation.statistics.get("rejected_special", 0) >= 1
+    assert ds.attrs["deflation_stop_reason"] == "event" and ds.special.values[0] == "pressure_stop"
+    assert float(ds.min_tension.min()) > 0
+    limit = shells.critical_state(law, 0.5).area_stretch
+    assert abs(ds.attrs["critical_area_stretch"] - limit) <= ds.attrs["critical_area_stretch_error"] + 1e-9

@@ -811,3 +811,69 @@ def test_factorisation_protocol_with_a_custom_linear_solver():
     fold = continuation(custom, np.zeros(n), 0.0, options).folds[0]
     assert made and isinstance(made[0], Factorization) and not isinstance(made[0], TransposableFactorization)
     assert fold.p == pytest.approx(continuation(reference, np.zeros(n), 0.0, options).folds[0].p, abs=1e-11)
+
+
+# ---------------------------------------------------------------------------- rejected special points
+def test_a_special_point_the_polish_hook_rejects_is_dropped_and_the_step_retried_on_a_finer_problem():
+    """RejectSpecialPoint: the engine drops the point, adapts at the step's start and retries."""
+    from continuation import RejectSpecialPoint
+
+    adapted, polished = [], []
+
+    def adapt(u, p, tangent, theta):
+        adapted.append((u.size, p))
+        refined = _refine(41)(u, p, tangent, theta)
+        return None if refined is None else (bratu_problem(41, with_event=True), *refined[1:])
+
+    def polish(point):
+        if point.special.name == "u_mid_half":
+            polished.append(point.u.size)
+            if point.u.size == 21:  # "not confirmed on the coarse problem"
+                raise RejectSpecialPoint("not confirmed on 21 points")
+
+    options = bratu_options(max_steps=60)
+    branch = continuation(bratu_problem(21, with_event=True), np.zeros(21), 0.0, options, adapt=adapt, polish=polish)
+    events = [pt for pt in branch.points if pt.special is not None and pt.special.name == "u_mid_half"]
+    assert polished == [21, 41]  # rejected once on the coarse problem, kept on the refined one
+    assert len(events) == 1 and events[0].u.size == 41
+    assert branch.statistics["rejected_special"] == 1 and len(adapted) == 1
+    assert adapted[0][1] < events[0].p  # refined at the start of the step that had crossed the event
+    reference = continuation(bratu_problem(41, with_event=True), np.zeros(41), 0.0, options)
+    (expected,) = [pt for pt in reference.points if pt.special is not None and pt.special.name == "u_mid_half"]
+    assert events[0].p == pytest.approx(expected.p, abs=1e-9)
+    upto = next(i for i, pt in enumerate(branch.points) if pt is events[0])
+    assert np.all(np.diff([pt.p for pt in branch.points[:upto + 1]]) > 0)  # no point of the dropped step left
+
+
+def test_a_special_point_rejected_again_and_again_ends_the_branch_with_the_reason():
+    from continuation import RejectSpecialPoint
+    from continuation.results import MAX_REJECTIONS
+
+    def polish(point):
+        if point.special.name == "u_mid_half":
+            raise RejectSpecialPoint("never confirmed")
+
+    branch = continuation(bratu_problem(21, with_event=True), np.zeros(21), 0.0, bratu_options(max_steps=60),
+                          adapt=lambda u, p, tangent, theta: None, polish=polish)
+    assert branch.stop_reason is StopReason.CALLBACK and "never confirmed" in branch.stop_message
+    assert branch.statistics["rejected_special"] == MAX_REJECTIONS + 1
+    assert not any(pt.special is not None and pt.special.name == "u_mid_half" for pt in branch.points)
+
+
+def test_callable_arclength_weights_follow_the_problem_through_an_adaptation():
+    seen = []
+
+    def weights(problem):
+        seen.append(problem.n)
+        return np.full(problem.n, 1.0 / problem.n)
+
+    options = bratu_options(max_steps=40, adapt_every=5, u_weights=weights)
+    branch = continuation(bratu_problem(31), np.zeros(31), 0.0, options, adapt=_refine(63))
+    assert seen[0] == 31 and 63 in seen
+    # the same weights as the default 1/n: the same branch
+    default = continuation(bratu_problem(31), np.zeros(31), 0.0, bratu_options(max_steps=40, adapt_every=5),
+                           adapt=_refine(63))
+    assert np.allclose(branch.p, default.p, rtol=0, atol=1e-13)
+    with pytest.raises(ValueError, match="positive"):
+        continuation(bratu_problem(31), np.zeros(31), 0.0,
+                     bratu_options(max_steps=5, u_weights=lambda problem: -np.ones(problem.n)))

@@ -98,18 +98,15 @@ def test_extreme_elastocapillary_numbers(alpha):
     # never a wrong answer: positive pressure and apex stress everywhere, errors within tolerance
     assert float(ds.pressure.min()) > 0 and float(ds.apex_stress.min()) > 0
     assert float(ds.curve_error.max()) <= 1e-8
-    # the deflation either reaches DeltaP_hat = 1e-6 or stops with a named reason: for a very stiff
-    # skin the meridian goes into compression near the critical stretch (it would wrinkle), where
-    # the branch ends and no critical stretch is reported; otherwise the critical stretch it
-    # reports brackets the independent limit problem
+    # the deflation reaches DeltaP_hat = 1e-6, and the critical stretch it reports brackets the
+    # independent limit problem
     assert str(tr.deflation.stop_reason) in ("event", "step_too_small", "adaptation_failed")
     assert float(ds.min_tension.min()) >= -1e-6
-    if ds.attrs["deflation_stop_reason"] == "compression":
-        assert alpha >= 100 and np.isnan(ds.attrs["critical_area_stretch"]) and "compression" in ds.attrs["critical_note"]
-        assert ds.special.values[0] == "compression_onset"
-    else:
-        limit = shells.critical_state(law, 0.5).area_stretch
-        assert abs(ds.attrs["critical_area_stretch"] - limit) <= ds.attrs["critical_area_stretch_error"] + 1e-9
+    # (alpha = 1e3 used to end in a compression onset that a finer mesh does not confirm:
+    # test_compression.py::test_a_compression_onset_the_refined_mesh_does_not_confirm_is_rejected)
+    assert ds.attrs["deflation_stop_reason"] == "event" and ds.special.values[0] == "pressure_stop"
+    limit = shells.critical_state(law, 0.5).area_stretch
+    assert abs(ds.attrs["critical_area_stretch"] - limit) <= ds.attrs["critical_area_stretch_error"] + 1e-9
 
 
 def test_stretch_below_the_critical_stretch_fails_with_a_named_reason():

@@ -199,8 +199,26 @@ def interval_function(m: BVPModel, sch: CollocationScheme) -> ca.Function:
         for factor in factors:  # constant factors scale the quadrature weights, in order
             weights = weights * factor
         integrals.append(ca.sum2(weights * integrand(view)))
-    extrema = [(ca.mmax if op == "max" else ca.mmin)(expr(view)) for op, expr in m.extrema.values()]
+    # extrema over the collocation points and, in the last interval, the end of the domain t = 1
+    # (where e.g. a tension may be smallest; Gauss points exclude it): the states there, the
+    # algebraic unknowns extrapolated from the stages (degree d - 1, error O(h^d))
+    s_end = length * (t0 + h)
+    ref_end, _ = reference_rows(m, ca.reshape(s_end, 1, 1), params)
+    y_end = ca.mtimes(y, ca.DM(_extrapolation_to_end(sch.tau))) if n_y else ca.SX(0, 1)
+    end_view = StageView(m, s_end, x_next + ref_end, y_end, g, params)
+    last = t0 + h >= 1.0 - 1e-9  # the mesh nodes lie on t in [0, 1]
+    extrema = []
+    for op, expr in m.extrema.values():
+        reduce = ca.mmax if op == "max" else ca.mmin
+        stages = expr(view)
+        extrema.append(ca.if_else(last, reduce(ca.horzcat(stages, expr(end_view))), reduce(stages)))
     return ca.Function("interval", [block, x_next, t0, h, g, params], [residual, *integrals, *extrema])
+
+
+def _extrapolation_to_end(tau: FloatArray) -> FloatArray:
+    """Weights l_j(1) of the Lagrange polynomials through the collocation points tau_j, shape (d,)."""
+    d = len(tau)
+    return np.array([np.prod([(1.0 - tau[k]) / (tau[j] - tau[k]) for k in range(d) if k != j]) for j in range(d)])
 
 
 class CompiledBVP:

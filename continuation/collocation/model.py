@@ -18,8 +18,9 @@ nothing about any particular physics:
   unknowns (they may use the integrals);
 * ``integrals``: integrands over s, integrated by the collocation quadrature (order 2d
   for Gauss-Legendre);
-* ``extrema``: maxima / minima of expressions over the collocation points (diagnostics,
-  not differentiable);
+* ``extrema``: maxima / minima of expressions over the collocation points and the end of
+  the domain (there the algebraic unknowns are extrapolated from the stages of the last
+  interval; diagnostics, not differentiable);
 * ``observables``: named scalar outputs from the end values, integrals and globals.
 
 Every callable receives a *view* (:class:`StageView` inside the intervals,
