@@ -27,6 +27,7 @@ import numpy.typing as npt
 
 from .._lazy import lazy_module
 from .._typing import ArrayLike, FloatArray, IntArray
+from .codegen import compiled_functions
 from .model import BVPModel, EndView
 from .scheme import scheme as get_scheme
 
@@ -141,6 +142,15 @@ class Kernel:
         self.ends_hvp = ca.Function(
             "ends_hvp", [xl, xr, g, params, I_sym, E_sym, w_rows, w_obs, v_e],
             [ca.densify(ca.gradient(ca.dot(gradient_e, v_e), e)), ca.densify(gradient_e)])
+        # ---- optional generated C for the mapped (hot) kernels; the ends cost microseconds
+        #: the CasADi (SX) functions, whatever runs (the reference of the generated C)
+        self.sx = {"interval": self.interval, "interval_values": self.interval_values, "interval_hvp": self.interval_hvp}
+        #: names of the kernels that run as generated C (empty: all are SX)
+        self.generated: Tuple[str, ...] = ()
+        names = tuple(self.sx)
+        functions = compiled_functions([self.sx[name] for name in names])  # the SX ones unless switched on
+        self.interval, self.interval_values, self.interval_hvp = functions
+        self.generated = tuple(name for name, f in zip(names, functions) if f is not self.sx[name])
 
 
 @lru_cache(maxsize=None)
