@@ -18,6 +18,7 @@ condensation  CondensedSolver and its factorisations
 newton        newton, NewtonResult, SparseEvaluator, factorize_jacobian
 interpolate   evaluate_states, evaluate_algebraic, prolongate
 adapt         derivative_jumps, monitor_density, adapted_nodes
+codegen       optional generated-C kernels with a disk cache (DROPLOON_CODEGEN; never required)
 """
 from .adapt import adapted_nodes, derivative_jumps, monitor_density
 from .compiled import CompiledBVP, Layout, ParameterLayout, compiled_bvp

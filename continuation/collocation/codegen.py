@@ -35,7 +35,6 @@ Safety:
 """
 from __future__ import annotations
 
-import hashlib
 import logging
 import os
 import re
@@ -136,6 +135,8 @@ def _safe(name: str) -> str:
 def library_path(function: ca.Function, source: Optional[str] = None, compiler: Optional[str] = None,
                  directory: Optional[Path] = None) -> Path:
     """Where the library of ``function`` is cached (its name carries the key)."""
+    import hashlib
+
     source = _source(function) if source is None else source
     compiler = compiler or find_compiler() or "none"
     digest = hashlib.sha256()
@@ -151,6 +152,8 @@ def _checksum_path(path: Path) -> Path:
 
 
 def _file_digest(path: Path) -> str:
+    import hashlib
+
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 

@@ -15,6 +15,10 @@ For any N the interval kernel is mapped over the intervals (a CasADi ``map``: no
 and the sparse Jacobian is assembled with NumPy from the block Jacobians through index maps
 computed once per N (the chain rule through the integrals for the dense rows).  The result is
 the same F and J as the expanded graph up to rounding.
+
+The mapped kernels (``interval``, ``interval_values``, ``interval_hvp``) may run as generated C
+(:mod:`.codegen`, switched by ``DROPLOON_CODEGEN``; the same results bit for bit); the SX
+functions stay in :attr:`Kernel.sx`.
 """
 from __future__ import annotations
 
@@ -27,7 +31,6 @@ import numpy.typing as npt
 
 from .._lazy import lazy_module
 from .._typing import ArrayLike, FloatArray, IntArray
-from .codegen import compiled_functions
 from .model import BVPModel, EndView
 from .scheme import scheme as get_scheme
 
@@ -145,12 +148,13 @@ class Kernel:
         # ---- optional generated C for the mapped (hot) kernels; the ends cost microseconds
         #: the CasADi (SX) functions, whatever runs (the reference of the generated C)
         self.sx = {"interval": self.interval, "interval_values": self.interval_values, "interval_hvp": self.interval_hvp}
-        #: names of the kernels that run as generated C (empty: all are SX)
-        self.generated: Tuple[str, ...] = ()
+        from .codegen import compiled_functions  # not at import: `import shells` stays light
+
         names = tuple(self.sx)
         functions = compiled_functions([self.sx[name] for name in names])  # the SX ones unless switched on
         self.interval, self.interval_values, self.interval_hvp = functions
-        self.generated = tuple(name for name, f in zip(names, functions) if f is not self.sx[name])
+        #: names of the kernels that run as generated C (empty: all are SX)
+        self.generated: Tuple[str, ...] = tuple(name for name, f in zip(names, functions) if f is not self.sx[name])
 
 
 @lru_cache(maxsize=None)
