@@ -24,7 +24,8 @@ Safety:
 * a library is compiled to a temporary file in the cache directory and moved into place with
   :func:`os.replace` (atomic on POSIX), its checksum likewise, so a reader never sees a
   half-written file; two processes compiling the same key both end with a working library
-  (the last rename wins, both files are complete);
+  (the last rename wins, both files are complete); a file is only ever replaced or deleted,
+  never written in place, so a process that has a library loaded is not disturbed;
 * before a library is loaded its bytes must match its checksum (a truncated or overwritten file
   is never passed to ``dlopen``); after loading, every output must agree with the SX function
   at a fixed test input to a relative 1e-12 (NaN where the SX function gives NaN).  A file that
