@@ -219,27 +219,31 @@ def _grid_starts(data: PressureData, model, law_parameters, rn, fixed, method, b
         alphas = np.geomspace(0.05, 300, 31)
     profile = []
     for alpha in alphas:
-        best: tuple = (math.inf, None)
-        for r0 in radii:
-            try:
-                unit = predict_simple(simple, model, law_parameters, alpha, 1.0, r0, rn, data.kind, data.control)
-            except ValueError:
-                continue
-            if not np.all(np.isfinite(unit)):
-                continue
+        try:  # every radius at once (the closed forms broadcast over R0 x points)
+            units = np.asarray(predict_simple(simple, model, law_parameters, alpha, 1.0, radii[:, None], rn, data.kind,
+                                              data.control[None, :]), dtype=float).reshape(radii.size, len(data))
+        except ValueError:  # one radius outside the model's range: one at a time
+            units = np.full((radii.size, len(data)), np.nan)
+            for k, r0 in enumerate(radii):
+                try:
+                    units[k] = predict_simple(simple, model, law_parameters, alpha, 1.0, r0, rn, data.kind, data.control)
+                except ValueError:
+                    continue
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             if "gamma0" in fixed:
-                g = fixed["gamma0"]
+                g = np.full(radii.size, fixed["gamma0"])
             elif "K" in fixed:
-                g = fixed["K"] / alpha
-            else:
-                denom = np.sum((w * unit) ** 2)
-                g = float(np.sum(w ** 2 * unit * data.pressure) / denom) if denom > 0 else -1.0
-            if g <= 0:
-                continue
-            rss = float(np.sum((w * (g * unit - data.pressure)) ** 2))
-            if rss < best[0]:
-                best = (rss, {"K": alpha * g, "gamma0": g, "R0": float(r0)})
-        profile.append(best)
+                g = np.full(radii.size, fixed["K"] / alpha)
+            else:  # linear least squares for gamma0 at each radius
+                denom = np.sum((w * units) ** 2, axis=1)
+                g = np.where(denom > 0, np.sum(w ** 2 * units * data.pressure, axis=1) / denom, -1.0)
+            rss = np.sum((w * (g[:, None] * units - data.pressure)) ** 2, axis=1)
+        ok = np.isfinite(rss) & np.all(np.isfinite(units), axis=1) & (g > 0)
+        if not ok.any():
+            profile.append((math.inf, None))
+            continue
+        k = int(np.argmin(np.where(ok, rss, np.inf)))
+        profile.append((float(rss[k]), {"K": float(alpha * g[k]), "gamma0": float(g[k]), "R0": float(radii[k])}))
     values = np.array([p[0] for p in profile])
     if not np.isfinite(values).any():
         raise DataError(f"{data.source}: no starting point found: the {simple} model gives no positive pressures for these data")

@@ -117,6 +117,7 @@ class FullModel:
         # per point: (alpha, rho, target) of the last state and dw/d(alpha, rho, target) there
         self._tangents: List[Optional[tuple]] = [None] * self.control.size
         self.solves = 0
+        self._last: Optional[tuple] = None  # ((K, gamma0, R0), solutions) of the last evaluation
         self.area_stretch = np.full(self.control.size, np.nan)
         self.volume_stretch = np.full(self.control.size, np.nan)
 
@@ -181,16 +182,30 @@ class FullModel:
         return w + da * (alpha - a0) + dr * (rho - r0) + dt * (target - t0)
 
     def evaluate(self, K: float, gamma0: float, r0: float, jacobian: bool = True):
-        """(DeltaP [Pa], dDeltaP/d(K, gamma0, R0) [Pa/(N/m), Pa/(N/m), Pa/m]) at every point."""
+        """(DeltaP [Pa], dDeltaP/d(K, gamma0, R0) [Pa/(N/m), Pa/(N/m), Pa/m]) at every point.
+
+        Without ``jacobian`` the solutions are kept, so that :meth:`jacobian` at the same
+        parameters (an accepted trial step) costs the sensitivities only.
+        """
+        sols = [s for s in self.solutions(K, gamma0, r0) if s is not None]  # raises if a point has no equilibrium
+        p_hat = np.array([s.pressure for s in sols])
+        self._last = ((float(K), float(gamma0), float(r0)), sols)
+        if not jacobian:
+            return pressure_scale(gamma0, r0) * p_hat, None
+        return pressure_scale(gamma0, r0) * p_hat, self.jacobian(K, gamma0, r0)
+
+    def jacobian(self, K: float, gamma0: float, r0: float) -> np.ndarray:
+        """dDeltaP/d(K, gamma0, R0) at every point (solving first unless the last evaluation was at these parameters)."""
         from continuation.collocation import factorize_jacobian
         from shells.solve import _parameter_sensitivity
 
-        sols = [s for s in self.solutions(K, gamma0, r0) if s is not None]  # raises if a point has no equilibrium
+        if self._last is None or self._last[0] != (float(K), float(gamma0), float(r0)):
+            self.evaluate(K, gamma0, r0, jacobian=False)
+        assert self._last is not None
+        sols = self._last[1]
         scale = pressure_scale(gamma0, r0)
         alpha, rho = K / gamma0, self.rn / r0
         p_hat = np.array([s.pressure for s in sols])
-        if not jacobian:
-            return scale * p_hat, None
         dt_dr0 = control_radius_derivative(self.kind, self.control, r0, self.rn)
         jac = np.empty((len(sols), 3))
         for i, s in enumerate(sols):
@@ -205,4 +220,4 @@ class FullModel:
             jac[i, 0] = scale * pa / gamma0
             jac[i, 1] = 2.0 / r0 * p_hat[i] - scale * pa * alpha / gamma0
             jac[i, 2] = -scale / r0 * p_hat[i] + scale * (pr * (-rho / r0) + pt * dt_dr0[i])
-        return scale * p_hat, jac
+        return jac
