@@ -197,7 +197,6 @@ class FullModel:
     def jacobian(self, K: float, gamma0: float, r0: float) -> np.ndarray:
         """dDeltaP/d(K, gamma0, R0) at every point (solving first unless the last evaluation was at these parameters)."""
         from continuation.collocation import factorize_jacobian
-        from shells.solve import _parameter_sensitivity
 
         if self._last is None or self._last[0] != (float(K), float(gamma0), float(r0)):
             self.evaluate(K, gamma0, r0, jacobian=False)
@@ -208,15 +207,22 @@ class FullModel:
         p_hat = np.array([s.pressure for s in sols])
         dt_dr0 = control_radius_derivative(self.kind, self.control, r0, self.rn)
         jac = np.empty((len(sols), 3))
+        names = ("alpha", "capillary_ratio", "target")
         for i, s in enumerate(sols):
+            # the implicit-function theorem on F(w, theta) = 0 for the pressure alone (a global unknown):
+            # J dw = -dF/dtheta_k (what shells.Solution.parameter_sensitivity does for every observable)
             disc = s.discretised
+            bvp = disc.bvp
             _, J = disc.evaluate(s.w, s.theta)
-            directions: dict = {}
-            sens = _parameter_sensitivity(disc, s.w, s.theta, factorize_jacobian(J, disc.linear_solver),
-                                          ("alpha", "capillary_ratio", "target"), directions)
-            self._tangents[i] = ((alpha, rho, float(s.target)), s.w,
-                                 tuple(directions[k] for k in ("alpha", "capillary_ratio", "target")))
-            pa, pr, pt = (sens[k]["pressure"] for k in ("alpha", "capillary_ratio", "target"))
+            lu = factorize_jacobian(J, disc.linear_solver)
+            if isinstance(lu, Exception):
+                raise lu
+            slices = bvp.parameters.slices
+            dF = bvp.parameter_jacobian(s.w, s.theta)[:, [slices[n].start for n in names]].full()
+            directions = tuple(lu.solve(-dF[:, k]) for k in range(3))
+            self._tangents[i] = ((alpha, rho, float(s.target)), s.w, directions)
+            position = bvp.layout.global_position("pressure")
+            pa, pr, pt = (float(d[position]) for d in directions)
             jac[i, 0] = scale * pa / gamma0
             jac[i, 1] = 2.0 / r0 * p_hat[i] - scale * pa * alpha / gamma0
             jac[i, 2] = -scale / r0 * p_hat[i] + scale * (pr * (-rho / r0) + pt * dt_dr0[i])
