@@ -274,47 +274,140 @@ def _critical_exclusion(data: PressureData, model, law_parameters, rn, values, m
     return np.asarray(stretch) > critical * (1.0 + 1e-3), float(critical)
 
 
-def _gauss_newton(evaluate, u0, max_iter: int = 40, tol: float = 1e-10, max_nfev: int = 80):
+def _gauss_newton(residual, jacobian, u0, max_iter: int = 40, tol: float = 1e-10, max_nfev: int = 80,
+                  se_tol: float = 1e-2):
     """Gauss-Newton with the exact Jacobian and step halving (the full model).
 
-    ``evaluate(u) -> (residuals, Jacobian in u)``; every trial point is evaluated with its
-    Jacobian (one set of solves gives both).  The step is the least-squares solution of
+    ``residual(u) -> r`` (raises outside the range of the model) and ``jacobian(u) -> J`` at the
+    point of the last ``residual`` call, so that a rejected trial step costs the solves only and
+    an accepted one adds the sensitivities.  The step is the least-squares solution of
     J du = -r (SVD, robust to the strong correlation of K, gamma0 and R0), halved until the RSS
-    decreases.  Converged when the step is below ``tol`` (log parameters) or the decrease the
-    linear model predicts is at the rounding level of the RSS.  Returns (u, evaluations, message).
+    decreases; a rejected trial point is first corrected along the curvature it shows (a
+    second-order correction, one more evaluation) before the step is halved.  Converged when the
+    step is below ``tol``, when the decrease the linear model predicts is at the rounding level
+    of the RSS, or when the step is below ``se_tol`` standard errors in the metric of the fit,
+    ||J du|| <= se_tol s with s^2 = RSS/(n - p), i.e. the chi^2 would drop by less than
+    ``se_tol``^2 (statistically converged: with a nonzero residual Gauss-Newton converges only
+    linearly, and the remaining steps would move the parameters by a negligible fraction of
+    their uncertainty in every direction, the well-determined combinations included).  Returns
+    (u, evaluations, message).
     """
     u = np.asarray(u0, dtype=float)
-    r, J = evaluate(u)
+    r = residual(u)
+    J = jacobian(u)
     rss = float(r @ r)
     nfev = 1
+    dof = max(len(r) - len(u), 1)
     for _ in range(max_iter):
         if nfev >= max_nfev:
             return u, nfev, f"Gauss-Newton stopped after {nfev} model evaluations (a flat valley of the RSS)"
-        step = np.linalg.lstsq(J, -r, rcond=1e-14)[0]
+        step = np.linalg.lstsq(J, -r, rcond=1e-10)[0]  # a direction at the rounding level is left alone
         predicted = rss - float(np.sum((r + J @ step) ** 2))
-        if predicted <= 1e-12 * rss or float(np.max(np.abs(step))) < tol:
+        if predicted <= 1e-12 * rss or float(np.max(np.abs(step))) < tol or predicted <= se_tol ** 2 * rss / dof:
             return u, nfev, ""
         t = 1.0
         for _halving in range(12):
+            trial = u + t * step
             try:
-                r_new, J_new = evaluate(u + t * step)
+                r_new = residual(trial)
                 rss_new = float(r_new @ r_new)
             except Exception:  # outside the range of the model: shorten the step
                 rss_new = math.inf
             nfev += 1
             if rss_new < rss:
                 break
+            if np.isfinite(rss_new) and nfev < max_nfev:
+                # a curved valley: the second-order correction moves the trial point back towards where the
+                # linear model put it, along the curvature the rejected residual shows,
+                # r(u + t du) - (r + t J du) = (t^2/2) r'' + ...  (geodesic acceleration, Transtrum & Sethna)
+                correction = np.linalg.lstsq(J, -(r_new - r - t * (J @ step)), rcond=1e-14)[0]
+                corrected = trial + correction
+                try:
+                    r_new = residual(corrected)
+                    rss_new = float(r_new @ r_new)
+                except Exception:
+                    rss_new = math.inf
+                nfev += 1
+                if rss_new < rss:
+                    trial = corrected
+                    break
             t *= 0.5
         else:
             return u, nfev, "no decrease of the residual along the Gauss-Newton step"
-        u, r, J, rss = u + t * step, r_new, J_new, rss_new
+        u, r, rss = trial, r_new, rss_new
+        J = jacobian(u)
     return u, nfev, f"Gauss-Newton stopped after {max_iter} iterations"
+
+
+def _screen_starts(data: PressureData, model, law_parameters, rn, fixed, guesses, nodes: int = 10):
+    """The most promising start of a full-model fit among ``guesses`` (cheap-model fits), and the predictions.
+
+    The cheap models hardly determine the third parameter (for neo-Hooke the sector formula
+    depends on gamma0 + K/3 and K A0(R0)^3 only: an exactly flat valley), so their fits from
+    different basins lie along a valley on which the full model's RSS differs.  For each guess
+    the Gauss-Newton step of the full model is computed on all points and the guess whose step
+    the linear model predicts to reach the lowest RSS is returned (the RSS at the guess itself is
+    a poor guide: the full model shifts the well-determined combinations too).  To keep this
+    cheap the full model is solved at ``nodes`` Chebyshev nodes in ln(control) across the data
+    only, and its difference from the sector model (pressures and Jacobian, smooth in the
+    control) is interpolated to the points: the sector model at every point plus that
+    correction (its error, ~1e-4 of the pressures, is far below what separates the basins).
+    Returns (best guess, predicted RSS of each guess).
+    """
+    from scipy.interpolate import BarycentricInterpolator
+
+    names = [n for n in FIT_PARAMETERS if n not in fixed]
+    cols = [FIT_PARAMETERS.index(n) for n in names]
+    weights = 1.0 / data.pressure_err if data.pressure_err is not None else np.ones(len(data))
+    x = np.log(data.control)
+    if len(data) > nodes + 2:
+        lo, hi = float(np.min(x)), float(np.max(x))
+        at = lo + (hi - lo) * (1.0 + np.cos(np.pi * np.arange(nodes) / (nodes - 1))) / 2.0
+    else:
+        at = x
+
+    def simple(values, control):
+        p = predict_simple("sector", model, law_parameters, values["K"], values["gamma0"], values["R0"], rn, data.kind,
+                           control)
+        jac = np.zeros((np.size(control), 3))
+        for k in cols:  # central differences: closed forms
+            h = 1e-6 * values[FIT_PARAMETERS[k]]
+            up, down = dict(values), dict(values)
+            up[FIT_PARAMETERS[k]] += h
+            down[FIT_PARAMETERS[k]] -= h
+            jac[:, k] = (predict_simple("sector", model, law_parameters, up["K"], up["gamma0"], up["R0"], rn, data.kind,
+                                        control)
+                         - predict_simple("sector", model, law_parameters, down["K"], down["gamma0"], down["R0"], rn,
+                                          data.kind, control)) / (2 * h)
+        return np.asarray(p, dtype=float), jac
+
+    predictions = []
+    for guess in guesses:
+        try:
+            full = FullModel(model, law_parameters, rn, data.kind, np.exp(at))
+            p_full, jac_full = full.evaluate(guess["K"], guess["gamma0"], guess["R0"])
+            if at is x:
+                p, jac = p_full, jac_full
+            else:
+                p_sector, jac_sector = simple(guess, np.exp(at))
+                p, jac = simple(guess, data.control)
+                p = p + BarycentricInterpolator(at, p_full - p_sector)(x)
+                jac = jac + BarycentricInterpolator(at, jac_full - jac_sector)(x)
+        except Exception:  # no equilibrium somewhere at this guess
+            predictions.append(math.inf)
+            continue
+        r = (p - data.pressure) * weights
+        J = jac[:, cols] * np.array([guess[n] for n in names])[None, :] * weights[:, None]
+        step = np.linalg.lstsq(J, -r, rcond=1e-14)[0]
+        predictions.append(float(np.sum((r + J @ step) ** 2)))
+    best = int(np.argmin(predictions))
+    return guesses[best], predictions
 
 
 def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "full", *, gamma0: Optional[float] = None,
         r0: Optional[float] = None, K: Optional[float] = None, law_parameters: Optional[Dict[str, float]] = None,
         exclude_below_critical: bool = True, start: Optional[Dict[str, float]] = None, tol: float = 1e-10,
-        basins: int = 2, max_nfev: int = 80) -> FitResult:
+        basins: int = 4, max_nfev: int = 80) -> FitResult:
     """Fit the skin modulus K, the tension gamma0 and the reference radius R0 to measured pressures.
 
     Parameters
@@ -367,40 +460,47 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
     t_start = time.perf_counter()
     messages: List[str] = []
     excluded: Dict[int, str] = {}
+    if start is None and method == "full":  # sector fits from the basins of the grid, one full fit from the best
+        firsts = []
+        for guess in _grid_starts(data, model, law_parameters, rn, fixed, method):
+            try:
+                firsts.append(fit(data, rn, model, "sector", gamma0=gamma0, r0=r0, K=K, law_parameters=law_parameters,
+                                  exclude_below_critical=exclude_below_critical, start=guess, tol=1e-10))
+            except Exception:  # a basin where the sector fit fails is skipped
+                continue
+        if not firsts:
+            raise DataError(f"{data.source}: the sector-model fits that start the full fit all failed")
+        firsts.sort(key=lambda r: r.rss)
+        guesses = [dict(f.values) for f in firsts[:basins]]
+        if len(guesses) > 1:
+            kept = np.ones(len(data), bool)  # the points every guess keeps (the critical exclusion depends on it)
+            for f in firsts[:basins]:
+                kept &= ~np.isin(data.rows, list(f.excluded))
+            choice, predicted = _screen_starts(data.subset(kept), model, law_parameters, rn, fixed, guesses)
+        else:
+            choice, predicted = guesses[0], [math.nan]
+        best = fit(data, rn, model, method, gamma0=gamma0, r0=r0, K=K, law_parameters=law_parameters,
+                   exclude_below_critical=exclude_below_critical, start=choice, tol=tol, max_nfev=max_nfev)
+        best.seconds = time.perf_counter() - t_start
+        if len(guesses) > 1:
+            best.messages.append(
+                f"started from the best of {len(guesses)} sector fits from the basins of a grid search over alpha "
+                f"(alpha = {', '.join(format(g['K'] / g['gamma0'], '.3g') for g in guesses)}; RSS of one full-model "
+                f"Gauss-Newton step predicted on a subset of the points: {', '.join(format(v, '.4g') for v in predicted)})")
+        return best
     if start is None:  # multi-start: one fit from each basin of the grid search, the best is kept
-        starts = _grid_starts(data, model, law_parameters, rn, fixed, method)
-        if method == "full":  # the sector fits of the basins, then the full model from the best few
-            firsts = []
-            for guess in starts:
-                try:
-                    firsts.append(fit(data, rn, model, "sector", gamma0=gamma0, r0=r0, K=K, law_parameters=law_parameters,
-                                      exclude_below_critical=exclude_below_critical, start=guess, tol=1e-10))
-                except Exception:  # a basin where the sector fit fails is skipped
-                    continue
-            if not firsts:
-                raise DataError(f"{data.source}: the sector-model fits that start the full fit all failed")
-            firsts.sort(key=lambda r: r.rss)
-            starts = [dict(f.values) for f in firsts[:basins]]
         candidates = []
         failure = ""
-        budget = 25 if (method == "full" and len(starts) > 1) else max_nfev
-        for guess in starts:
+        for guess in _grid_starts(data, model, law_parameters, rn, fixed, method):
             try:
                 candidates.append(fit(data, rn, model, method, gamma0=gamma0, r0=r0, K=K, law_parameters=law_parameters,
                                       exclude_below_critical=exclude_below_critical, start=guess, tol=tol,
-                                      max_nfev=budget))
+                                      max_nfev=max_nfev))
             except Exception as exc:
                 failure = str(exc)
         if not candidates:
             raise DataError(f"{data.source}: the {method}-model fit failed from every starting point ({failure})")
         best = min(candidates, key=lambda r: r.rss)
-        if budget < max_nfev and any("model evaluations" in m for m in best.messages):  # continue the best one
-            previous = best
-            best = fit(previous.data, rn, model, method, gamma0=gamma0, r0=r0, K=K, law_parameters=law_parameters,
-                       exclude_below_critical=False, start=dict(previous.values), tol=tol, max_nfev=max_nfev)
-            best.nfev += previous.nfev
-            best.excluded = {**previous.excluded, **best.excluded}
-            best.messages = [m for m in previous.messages if "model evaluations" not in m] + best.messages
         best.seconds = time.perf_counter() - t_start
         if len(candidates) > 1:
             best.messages.append(f"best of {len(candidates)} fits from the basins of a grid search over alpha "
@@ -447,11 +547,8 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
         if key in cache and (cache[key][1] is not None or not jacobian):
             return cache[key]
         v = params(u)
-        if full is not None:
-            p, jac = full.evaluate(v["K"], v["gamma0"], v["R0"], jacobian=jacobian)
-        else:
-            p, jac = predict_simple(method, model, law_parameters, v["K"], v["gamma0"], v["R0"], rn, data.kind,
-                                    data.control), None
+        p, jac = predict_simple(method, model, law_parameters, v["K"], v["gamma0"], v["R0"], rn, data.kind,
+                                data.control), None
         cache.clear()
         cache[key] = (p, jac)
         return p, jac
@@ -463,27 +560,41 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
             return np.full(len(data), 1e6 * max(1.0, float(np.max(data.pressure * weights))))
         return (p - data.pressure) * weights
 
-    def jacobian(u):
-        _, jac = evaluate(u, True)
-        cols = [FIT_PARAMETERS.index(n) for n in names]
-        values = params(u)
-        return jac[:, cols] * np.array([values[n] for n in names])[None, :] * weights[:, None]
-
-    u0 = np.log([start[n] for n in names])
     if full is not None:
-        def both(u):
-            p, _ = evaluate(u, True)
-            return (p - data.pressure) * weights, jacobian(u)
+        # the unknowns of the full fit are the parameters in units of their start (linear, not logarithmic:
+        # along the valley of the RSS gamma0 + K/3 is nearly constant, a straight line in K and gamma0 but a
+        # strongly curved one in their logarithms, on which Gauss-Newton crawls)
+        unit = np.array([start[n] for n in names], dtype=float)
 
-        x, nfev, stop = _gauss_newton(both, u0, tol=tol, max_nfev=max_nfev)
+        def linear(u):
+            values = dict(fixed)
+            values.update({n: float(x) for n, x in zip(names, u * unit)})
+            return values
+
+        def residual_full(u):
+            v = linear(u)
+            if min(v.values()) <= 0 or v["R0"] <= rn:
+                raise ValueError("outside the range of the parameters")
+            p, _ = full.evaluate(v["K"], v["gamma0"], v["R0"], jacobian=False)
+            return (p - data.pressure) * weights
+
+        def jacobian_full(u):
+            v = linear(u)
+            jac = full.jacobian(v["K"], v["gamma0"], v["R0"])
+            return jac[:, [FIT_PARAMETERS.index(n) for n in names]] * unit[None, :] * weights[:, None]
+
+        x, nfev, stop = _gauss_newton(residual_full, jacobian_full, np.ones(len(names)), tol=tol, max_nfev=max_nfev)
         success = not stop
+        values = linear(x)
+        predicted, _ = full.evaluate(values["K"], values["gamma0"], values["R0"], jacobian=False)  # reused if last
+        jac = full.jacobian(values["K"], values["gamma0"], values["R0"])
     else:
+        u0 = np.log([start[n] for n in names])
         result = least_squares(residual, u0, jac="3-point", method="lm", ftol=tol, xtol=tol, gtol=tol, max_nfev=400)
         x, nfev, success, stop = result.x, int(result.nfev), bool(result.success), str(result.message)
-    values = params(x)
-    predicted, jac = (evaluate(x, True) if full is not None
-                      else (predict_simple(method, model, law_parameters, values["K"], values["gamma0"], values["R0"], rn,
-                                           data.kind, data.control), None))
+        values = params(x)
+        predicted, jac = (predict_simple(method, model, law_parameters, values["K"], values["gamma0"], values["R0"], rn,
+                                         data.kind, data.control), None)
     if jac is None:  # the simple models: the Jacobian in the parameters by central differences
         jac = np.zeros((len(data), 3))
         for k, name in enumerate(FIT_PARAMETERS):
@@ -498,7 +609,11 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
     r = (predicted - data.pressure) * weights
     dof = len(data) - len(names)
     s2 = float(r @ r) / dof
+    scaled = J * np.array([values[n] for n in names])[None, :]  # relative changes of the parameters
+    singular = np.linalg.svd(scaled, compute_uv=False) if scaled.size else np.ones(1)
     try:
+        if not singular[-1] > 1e-9 * singular[0]:  # a combination at the rounding level of the solves: none
+            raise np.linalg.LinAlgError("singular")
         covariance = s2 * np.linalg.inv(J.T @ J)
     except np.linalg.LinAlgError:
         covariance = np.full((len(names), len(names)), np.nan)

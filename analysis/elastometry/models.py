@@ -171,6 +171,8 @@ class FullModel:
             previous = sol
             self.area_stretch[i] = sol.area_stretch
             self.volume_stretch[i] = sol.volume_stretch
+        if all(s is not None for s in out):  # kept for evaluate / jacobian at the same parameters
+            self._last = ((float(K), float(gamma0), float(r0)), out)
         return out
 
     def _predicted(self, i: int, alpha: float, rho: float, target: float) -> Optional[np.ndarray]:
@@ -184,12 +186,16 @@ class FullModel:
     def evaluate(self, K: float, gamma0: float, r0: float, jacobian: bool = True):
         """(DeltaP [Pa], dDeltaP/d(K, gamma0, R0) [Pa/(N/m), Pa/(N/m), Pa/m]) at every point.
 
-        Without ``jacobian`` the solutions are kept, so that :meth:`jacobian` at the same
-        parameters (an accepted trial step) costs the sensitivities only.
+        The solutions (and the Jacobian, once computed) of the last parameters are kept: an
+        evaluation without ``jacobian`` followed by :meth:`jacobian` at the same parameters (an
+        accepted trial step) costs the solves once.
         """
-        sols = [s for s in self.solutions(K, gamma0, r0) if s is not None]  # raises if a point has no equilibrium
+        key = (float(K), float(gamma0), float(r0))
+        if self._last is not None and self._last[0] == key:  # the parameters of the last evaluation: its solutions
+            sols = self._last[1]
+        else:
+            sols = self.solutions(K, gamma0, r0)  # raises if a point has no equilibrium
         p_hat = np.array([s.pressure for s in sols])
-        self._last = ((float(K), float(gamma0), float(r0)), sols)
         if not jacobian:
             return pressure_scale(gamma0, r0) * p_hat, None
         return pressure_scale(gamma0, r0) * p_hat, self.jacobian(K, gamma0, r0)
@@ -198,9 +204,12 @@ class FullModel:
         """dDeltaP/d(K, gamma0, R0) at every point (solving first unless the last evaluation was at these parameters)."""
         from continuation.collocation import factorize_jacobian
 
-        if self._last is None or self._last[0] != (float(K), float(gamma0), float(r0)):
+        key = (float(K), float(gamma0), float(r0))
+        if self._last is None or self._last[0] != key:
             self.evaluate(K, gamma0, r0, jacobian=False)
         assert self._last is not None
+        if len(self._last) > 2:
+            return self._last[2]
         sols = self._last[1]
         scale = pressure_scale(gamma0, r0)
         alpha, rho = K / gamma0, self.rn / r0
@@ -226,4 +235,5 @@ class FullModel:
             jac[i, 0] = scale * pa / gamma0
             jac[i, 1] = 2.0 / r0 * p_hat[i] - scale * pa * alpha / gamma0
             jac[i, 2] = -scale / r0 * p_hat[i] + scale * (pr * (-rho / r0) + pt * dt_dr0[i])
+        self._last = (key, sols, jac)
         return jac
