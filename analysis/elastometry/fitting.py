@@ -217,11 +217,11 @@ def _grid_starts(data: PressureData, model, law_parameters, rn, fixed, method, b
         alphas = np.array([fixed["K"] / fixed["gamma0"]])
     else:
         alphas = np.geomspace(0.05, 300, 31)
-    profile = []
+    profile: List[tuple] = []
     for alpha in alphas:
         try:  # every radius at once (the closed forms broadcast over R0 x points)
             units = np.asarray(predict_simple(simple, model, law_parameters, alpha, 1.0, radii[:, None], rn, data.kind,
-                                              data.control[None, :]), dtype=float).reshape(radii.size, len(data))
+                                              data.control[None, :]), dtype=np.float64).reshape(radii.size, len(data))
         except ValueError:  # one radius outside the model's range: one at a time
             units = np.full((radii.size, len(data)), np.nan)
             for k, r0 in enumerate(radii):

@@ -79,9 +79,9 @@ def sector_area_stretch(kind: str, control, r0: float, rn: float):
     return np.pi * (h ** 2 + rho ** 2) / reference_area(rho)
 
 
-def predict_simple(method: str, model: str, law_parameters, K: float, gamma0: float, r0: float, rn: float, kind: str,
+def predict_simple(method: str, model: str, law_parameters, K: float, gamma0: float, r0, rn: float, kind: str,
                    control) -> np.ndarray:
-    """DeltaP in Pa of the sphere or sector model (vectorised over the points)."""
+    """DeltaP in Pa of the sphere or sector model (vectorised over the points; R0 may be an array broadcast with them)."""
     from shells import analytic
 
     law = make_law(model, K / gamma0, law_parameters)
