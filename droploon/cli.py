@@ -21,6 +21,16 @@ def _positive(text: str) -> float:
     return value
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer > 0, got {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be an integer > 0, got {text!r}")
+    return value
+
+
 def _pressure_stop(text: str) -> float:
     value = _positive(text)
     if value >= 1.0:
@@ -278,11 +288,22 @@ def _column_mapping(text: str) -> dict:
     return mapping
 
 
+def _row_ranges(rows) -> str:
+    """[1, 2, 3, 7, 9, 10] -> '1-3, 7, 9-10'."""
+    parts: list = []
+    for r in sorted(rows):
+        if parts and r == parts[-1][1] + 1:
+            parts[-1][1] = r
+        else:
+            parts.append([r, r])
+    return ", ".join(str(a) if a == b else f"{a}-{b}" for a, b in parts)
+
+
 def cmd_fit(args) -> int:
     import pathlib
 
     from analysis import elastometry
-    from analysis.elastometry.report import bond_number, fit_dataset, write_residuals_csv, write_results_csv
+    from analysis.elastometry.report import BOND_LIMIT, bond_number, fit_dataset, write_residuals_csv, write_results_csv
 
     out = pathlib.Path(args.out)
     if args.example:
@@ -305,17 +326,35 @@ def cmd_fit(args) -> int:
     result = elastometry.fit(data, rn, args.model, args.method, gamma0=args.gamma0, r0=args.r0,
                              law_parameters=law_parameters_from_args(args) or None,
                              exclude_below_critical=not args.keep_all)
+    if args.profile:
+        elastometry.profile_intervals(result)
+    if args.bootstrap:
+        elastometry.bootstrap(result, args.bootstrap, seed=args.seed)
     print(result.summary())
     bond = None
+    ds = fit_dataset(result, density_difference=args.density_difference)
     if args.density_difference is not None:
         bond = bond_number(args.density_difference, result.values["gamma0"], result.values["R0"])
-        print(f"  Bond number Delta rho g R0^2 / gamma0 = {bond:.3g}"
-              + ("  WARNING: gravity is not negligible (Bo > 0.01); the model neglects it" if bond > 0.01 else ""))
-    ds = fit_dataset(result, density_difference=args.density_difference)
+        per_point = ds.bond_number.values
+        print(f"  Bond number Delta rho g R^2 / gamma0 = {bond:.3g} with R0, {np.min(per_point):.3g} ... "
+              f"{np.max(per_point):.3g} with each point's current radius")
+        if ds.attrs["gravity_rows"] != "none":
+            rows = [int(r) for r in ds.attrs["gravity_rows"].split(",")]
+            print(f"  WARNING: gravity is not negligible (Bo > {BOND_LIMIT}) at {len(rows)} of {len(per_point)} points, "
+                  f"rows {_row_ranges(rows)}: the model neglects it (the hydrostatic pressure change over the drop is "
+                  f"~Bo of the Laplace pressure)")
     finite = ds.sphere_error.values[~np.isnan(ds.sphere_error.values)]
     if finite.size:
         print(f"  validity: sphere formula error up to {finite.max():.3g}, sector formula error up to "
               f"{np.nanmax(ds.sector_error.values):.3g} (relative to the full model at the fitted parameters)")
+    if "map_sphere_error" in ds:
+        print(f"  validity map (equal lambda_A, rho {ds.map_capillary_ratio.values.min():.3g} ... "
+              f"{ds.map_capillary_ratio.values.max():.3g}, lambda_A {ds.map_area_stretch.values.min():.3g} ... "
+              f"{ds.map_area_stretch.values.max():.3g}): sphere error up to {np.nanmax(ds.map_sphere_error.values):.3g}, "
+              f"sector error up to {np.nanmax(ds.map_sector_error.values):.3g}; at the fitted rho = "
+              f"{ds.attrs['map_fitted_capillary_ratio']:.3g}: "
+              f"{np.nanmax(ds.map_sphere_error.sel(map_capillary_ratio=ds.attrs['map_fitted_capillary_ratio']).values):.3g} "
+              f"and {np.nanmax(ds.map_sector_error.sel(map_capillary_ratio=ds.attrs['map_fitted_capillary_ratio']).values):.3g}")
     write_results_csv(result, out, bond)
     residuals = out.with_name(out.stem + "_residuals.csv")
     write_residuals_csv(ds, residuals)
@@ -327,6 +366,11 @@ def cmd_fit(args) -> int:
 
         draw_fit(ds, args.plot)
         written.append(args.plot)
+    if args.validity_plot:
+        from figures.elastometry import draw_validity
+
+        draw_validity(ds, args.validity_plot)
+        written.append(args.validity_plot)
     print("wrote " + ", ".join(written))
     return 0
 
@@ -483,8 +527,16 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--r0", type=_positive, help="fix R0 (m) instead of fitting it")
     e.add_argument("--columns", type=_column_mapping, help="column names of the file, e.g. pressure_Pa=dP,volume_m3=V")
     e.add_argument("--keep-all", action="store_true", help="keep points below the critical stretch (excluded by default)")
-    e.add_argument("--density-difference", type=float, help="density difference in kg/m^3: report the Bond number")
+    e.add_argument("--density-difference", type=float, help="density difference in kg/m^3: report the Bond number of "
+                   "every point (with its current radius) and warn where gravity cannot be neglected")
+    e.add_argument("--profile", action="store_true", help="profile-likelihood 2-sigma intervals of the fitted parameters "
+                   "(a few refits each; default: value +- 2 stderr)")
+    e.add_argument("--bootstrap", type=_positive_int, metavar="N", help="parametric bootstrap with N replicates: "
+                   "percentile 2-sigma intervals of every parameter (N refits; ~0.5-1 s each for the full model)")
+    e.add_argument("--seed", type=int, default=0, help="random seed of --bootstrap (default 0)")
     e.add_argument("--plot", type=_output_path, help="write the data, the three models and the residuals to this PNG")
+    e.add_argument("--validity-plot", type=_output_path, help="write the validity map of the sphere and sector formulas "
+                   "over (rho, lambda_A) to this PNG")
     e.add_argument("--out", type=_output_path, default="fit.csv", help="results CSV (default: fit.csv); "
                    "the residuals go to <out>_residuals.csv and the dataset to <out>.nc")
     add_law_arguments(e)  # the law's own parameters are given, not fitted

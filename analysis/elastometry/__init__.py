@@ -9,6 +9,17 @@ functions only.
 from __future__ import annotations
 
 from .data import DataError, PressureData, read_csv, write_csv  # noqa: F401
-from .fitting import FIT_PARAMETERS, UNITS, FitResult, SmallStrainWarning, compare_laws, fit, predict, profile_interval  # noqa: F401
+from .fitting import (  # noqa: F401
+    FIT_PARAMETERS,
+    UNITS,
+    FitResult,
+    SmallStrainWarning,
+    bootstrap,
+    compare_laws,
+    fit,
+    predict,
+    profile_interval,
+    profile_intervals,
+)
 from .models import METHODS  # noqa: F401
 from .synthetic import EXAMPLE, synthetic_data  # noqa: F401

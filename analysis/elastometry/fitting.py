@@ -26,7 +26,7 @@ import numpy as np
 from .data import DataError, PressureData
 from .models import METHODS, FullModel, make_law, predict_simple, reference_volume_si, sector_area_stretch, sphere_area_stretch
 
-__all__ = ["FitResult", "fit", "compare_laws", "profile_interval", "FIT_PARAMETERS", "UNITS", "SmallStrainWarning"]
+__all__ = ["FitResult", "fit", "compare_laws", "profile_interval", "profile_intervals", "bootstrap", "FIT_PARAMETERS", "UNITS", "SmallStrainWarning"]
 
 FIT_PARAMETERS = ("K", "gamma0", "R0")
 UNITS = {"K": "N/m", "G_h0": "N/m", "gamma0": "N/m", "R0": "m", "V0": "m^3", "alpha": "1", "capillary_ratio": "1",
@@ -66,6 +66,10 @@ class FitResult:
     nfev: int = 0
     seconds: float = 0.0
     weighted: bool = False
+    #: parameter -> (low, high, method) from :func:`profile_intervals` or :func:`bootstrap`; the others
+    #: get the Wald interval value +- 2 stderr (:meth:`interval`)
+    intervals: Dict[str, tuple] = field(default_factory=dict)
+    bootstrap_samples: Dict[str, np.ndarray] = field(default_factory=dict)  # parameter -> replicate values
 
     # ------------------------------------------------------------------ numbers
     @property
@@ -160,14 +164,32 @@ class FitResult:
         rows.append(("residual_rms", self.residual_rms, math.nan, UNITS["residual_rms"]))
         return rows
 
+    def interval(self, name: str, value: float, stderr: float) -> tuple:
+        """(low, high, method) of a parameter: the stored profile or bootstrap interval, else value +- 2 stderr."""
+        if name in self.intervals:
+            return tuple(self.intervals[name])
+        if not (np.isfinite(stderr) and stderr > 0):  # fixed, or not applicable
+            return (math.nan, math.nan, "")
+        return (value - 2.0 * stderr, value + 2.0 * stderr, "wald")
+
+    def table_with_intervals(self) -> List[tuple]:
+        """Rows (parameter, value, stderr, unit, ci_low, ci_high, ci_method): :meth:`table` with the 2-sigma intervals."""
+        return [(name, value, se, unit, *self.interval(name, value, se)) for name, value, se, unit in self.table()]
+
     def summary(self) -> str:
         lines = [f"{self.model} skin, {self.method} model: {self.n} points, {self.k} fitted parameters "
                  f"({self.nfev} model evaluations, {self.seconds:.2f} s)"]
         fixed = set(FIT_PARAMETERS) - set(self.fitted)
-        for name, value, se, unit in self.table():
+        for name, value, se, unit, low, high, how in self.table_with_intervals():
             tag = " (fixed)" if name in fixed else ""
             err = "" if math.isnan(se) else f" +- {se:.3g}"
-            lines.append(f"  {name:16s} = {value:.6g}{err} {unit}{tag}")
+            ci = f"  [{low:.6g}, {high:.6g}] ({how} 2-sigma)" if how else ""
+            lines.append(f"  {name:16s} = {value:.6g}{err} {unit}{tag}{ci}")
+        if self.k > 1:
+            corr = self.correlation
+            lines.append("  correlation      " + " ".join(f"{n:>9s}" for n in self.fitted))
+            for a, name in enumerate(self.fitted):
+                lines.append(f"  {name:16s} " + " ".join(f"{corr[a, b]:9.5f}" for b in range(self.k)))
         lines.append(f"  AIC = {self.aic:.2f}, BIC = {self.bic:.2f}, lambda_A in [{np.min(self.area_stretch):.4g}, "
                      f"{np.max(self.area_stretch):.4g}]")
         lines += [f"  note: {m}" for m in self.messages]
@@ -670,6 +692,68 @@ def profile_interval(result: FitResult, parameter: str = "K", level: float = 4.0
         lo, hi = sorted((best, far))
         ends.append(brentq(statistic, lo, hi, xtol=1e-6 * best, maxiter=max_iter))
     return float(ends[0]), float(ends[1])
+
+
+def profile_intervals(result: FitResult, parameters: Optional[Sequence[str]] = None) -> Dict[str, tuple]:
+    """Profile-likelihood 2-sigma intervals of the fitted parameters, stored in ``result.intervals``.
+
+    One :func:`profile_interval` per parameter (each a few refits of the others: for the full
+    model about 10-20 s a parameter on 50 points).  A side where the profile does not reach the
+    level is reported as nan.  Returns {parameter: (low, high, 'profile')}.
+    """
+    out = {}
+    for name in parameters or result.fitted:
+        try:
+            low, high = profile_interval(result, name)
+        except (ValueError, RuntimeError, DataError) as exc:
+            result.messages.append(f"no profile-likelihood interval of {name}: {exc}")
+            low = high = math.nan
+        out[name] = (low, high, "profile")
+    result.intervals.update(out)
+    return out
+
+
+def bootstrap(result: FitResult, replicates: int = 100, seed: Optional[int] = 0) -> Dict[str, np.ndarray]:
+    """Parametric bootstrap: percentile 2-sigma intervals and standard deviations of every parameter.
+
+    ``replicates`` synthetic data sets are the fitted pressures plus Gaussian noise of the fit's
+    residual scale (s / w_i at point i, s^2 = RSS/(n - p), w_i the weights), each refitted by
+    the same model from the fitted values; the 2.275 % and 97.725 % quantiles of each
+    parameter (the fitted ones and the derived G h0, V0, alpha, rho) are stored in
+    ``result.intervals`` as (low, high, 'bootstrap N').  A replicate whose fit fails is dropped
+    (counted in a message).  Cost: ``replicates`` fits from a converged start (for the full
+    model ~0.5-1 s each on 50 points; the closed forms take milliseconds).  Returns
+    {parameter: the replicate values}.
+    """
+    rng = np.random.default_rng(seed)
+    dof = max(result.n - result.k, 1)
+    scale = math.sqrt(result.rss / dof) / result.weights
+    fixed = {n: result.values[n] for n in FIT_PARAMETERS if n not in result.fitted}
+    kwargs = {"K": fixed.get("K"), "gamma0": fixed.get("gamma0"), "r0": fixed.get("R0")}
+    samples: Dict[str, list] = {}
+    failed = 0
+    for _ in range(replicates):
+        noisy = PressureData(result.predicted + rng.normal(0.0, 1.0, result.n) * scale, result.data.control,
+                             result.data.kind, result.data.pressure_err, result.data.order, result.data.rows,
+                             f"bootstrap replicate of {result.data.source}")
+        try:
+            again = fit(noisy, result.rn, result.model, result.method, law_parameters=result.law_parameters,
+                        exclude_below_critical=False, start=dict(result.values), **kwargs)
+        except Exception:  # a replicate without a fit
+            failed += 1
+            continue
+        for name, value, *_ in again.table():
+            samples.setdefault(name, []).append(value)
+    out = {name: np.asarray(v) for name, v in samples.items()}
+    fitted_or_derived = {name for name, _, se, *_ in result.table() if np.isfinite(se) and se > 0}
+    for name in fitted_or_derived & set(out):
+        if out[name].size >= 2:
+            low, high = np.quantile(out[name], [0.02275, 0.97725])
+            result.intervals[name] = (float(low), float(high), f"bootstrap {out[name].size}")
+    result.messages.append(f"parametric bootstrap: {replicates - failed} of {replicates} replicates refitted"
+                           + (f" ({failed} failed)" if failed else ""))
+    result.bootstrap_samples = out
+    return out
 
 
 def compare_laws(data: PressureData, rn: float, models: Optional[Sequence[str]] = None, method: str = "full",
