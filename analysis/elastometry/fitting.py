@@ -729,7 +729,6 @@ def bootstrap(result: FitResult, replicates: int = 100, seed: Optional[int] = 0)
     dof = max(result.n - result.k, 1)
     scale = math.sqrt(result.rss / dof) / result.weights
     fixed = {n: result.values[n] for n in FIT_PARAMETERS if n not in result.fitted}
-    kwargs = {"K": fixed.get("K"), "gamma0": fixed.get("gamma0"), "r0": fixed.get("R0")}
     samples: Dict[str, list] = {}
     failed = 0
     for _ in range(replicates):
@@ -738,7 +737,8 @@ def bootstrap(result: FitResult, replicates: int = 100, seed: Optional[int] = 0)
                              f"bootstrap replicate of {result.data.source}")
         try:
             again = fit(noisy, result.rn, result.model, result.method, law_parameters=result.law_parameters,
-                        exclude_below_critical=False, start=dict(result.values), **kwargs)
+                        exclude_below_critical=False, start=dict(result.values), K=fixed.get("K"),
+                        gamma0=fixed.get("gamma0"), r0=fixed.get("R0"))
         except Exception:  # a replicate without a fit
             failed += 1
             continue

@@ -19,7 +19,7 @@ from __future__ import annotations
 import csv
 import math
 import pathlib
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 
@@ -61,7 +61,7 @@ def point_bond_numbers(result: FitResult, density_difference: float, gravity: fl
     return density_difference * gravity * radius ** 2 / result.values["gamma0"]
 
 
-def validity_map(result: FitResult, rhos: int = 5, stretches: int = 12) -> "object":
+def validity_map(result: FitResult, rhos: int = 5, stretches: int = 12) -> Any:
     """|DeltaP_sphere/DeltaP_full - 1| and |DeltaP_sector/DeltaP_full - 1| over (rho, lambda_A), at equal lambda_A.
 
     For the fitted law (alpha = K/gamma0 and the law's own parameters) on a small grid: ``rhos``
