@@ -9,6 +9,7 @@ import pytest
 import shells
 from analysis.elastometry import (
     DataError,
+    bootstrap,
     PressureData,
     SmallStrainWarning,
     compare_laws,
@@ -180,11 +181,14 @@ def test_cli_fit_writes_results_residuals_and_dataset(tmp_path, capsys):
     path = write_csv(data, tmp_path / "data.csv")
     out = tmp_path / "res.csv"
     assert main(["fit", str(path), "--rn", "4.2e-4", "--method", "sector", "--gamma0", "0.03", "--out", str(out),
-                 "--plot", str(tmp_path / "fit.png")]) == 0
+                 "--plot", str(tmp_path / "fit.png"), "--validity-plot", str(tmp_path / "validity.png"), "--profile"]) == 0
     text = capsys.readouterr().out
-    assert "G_h0" in text and "(fixed)" in text and "validity" in text
+    assert "G_h0" in text and "(fixed)" in text and "validity" in text and "validity map" in text
+    assert "(profile 2-sigma)" in text and "correlation" in text
     rows = out.read_text().splitlines()
-    assert rows[0] == "parameter,value,stderr,unit"
+    assert rows[0].split(",")[:4] == ["parameter", "value", "stderr", "unit"]  # required first; intervals after
+    methods = {r.split(",")[0]: r.split(",")[6] for r in rows[1:]}
+    assert methods["K"] == methods["R0"] == "profile" and methods["V0"] == "wald" and methods["gamma0"] == ""
     names = [r.split(",")[0] for r in rows[1:]]
     assert {"G_h0", "K", "gamma0", "R0", "V0", "residual_rms"} <= set(names)
     assert all(r.split(",")[3] for r in rows[1:])  # every row states its unit
@@ -192,8 +196,10 @@ def test_cli_fit_writes_results_residuals_and_dataset(tmp_path, capsys):
     assert residuals[0].startswith("row [1],volume_m3 [m^3],pressure [Pa]") and len(residuals) == 9
     ds = xr.open_dataset(tmp_path / "res.nc")
     assert ds.pressure.attrs["units"] == "Pa" and ds.attrs["K_units"] == "N/m" and np.isfinite(ds.curve_full).all()
+    assert ds.map_sector_error.dims == ("map_capillary_ratio", "map_area_stretch")
+    assert ds.attrs["map_fitted_capillary_ratio"] in ds.map_capillary_ratio.values
     ds.close()
-    assert (tmp_path / "fit.png").stat().st_size > 10_000
+    assert (tmp_path / "fit.png").stat().st_size > 10_000 and (tmp_path / "validity.png").stat().st_size > 10_000
 
 
 def test_cli_fit_bad_file_exits_non_zero_naming_the_row(tmp_path, capsys):
@@ -236,7 +242,7 @@ def test_compare_laws_warns_in_the_small_strain_range():
 
 @pytest.mark.slow
 def test_cli_fit_example(tmp_path, capsys):
-    """``droploon fit --example``: the built-in synthetic data, fitted from the grid start (~15 s)."""
+    """``droploon fit --example``: the built-in synthetic data, fitted from the grid start (~3 s)."""
     assert main(["fit", "--example", "--out", str(tmp_path / "fit.csv")]) == 0
     text = capsys.readouterr().out
     assert "K = 0.3 N/m" in text and "noise 0.5 Pa" in text
@@ -276,3 +282,102 @@ def test_cli_fit_takes_the_law_flags(tmp_path, capsys):
     assert main(argv + ["--poisson", "0.3"]) == 0
     assert main(argv + ["--shear-to-lame", "0.3"]) == 2  # a flag of another law: named error
     assert "--shear-to-lame does not apply to --model nonlinear-hooke" in capsys.readouterr().err
+
+
+# --- speed: the start and the Gauss-Newton iteration (counts, not seconds: deterministic) ----------------
+@pytest.mark.slow
+def test_full_fit_finds_the_lower_basin_in_few_evaluations():
+    """Seed 3 of the example has two basins along the valley (RSS 56.92 at K = 0.235 N/m, 58.6 at K = 0.058 N/m).
+
+    The built-in start (sector fits from the grid's basins, screened by the full model's predicted
+    Gauss-Newton step) must land in the lower one, and Gauss-Newton in linear parameters must
+    converge in a handful of evaluations (16 and 23 in logarithmic parameters from the older
+    multi-basin start, which ended in the upper basin).
+    """
+    data = synthetic_data(noise=0.5, seed=3)
+    result = fit(data, 4.2e-4, "neo-hooke", "full")
+    assert result.rss < 56.93 and result.values["K"] == pytest.approx(0.2352, rel=2e-3)
+    assert result.nfev <= 6
+    off = fit(data, 4.2e-4, "neo-hooke", "full", start={"K": 0.306, "gamma0": 0.0294, "R0": 1.005e-3})
+    assert off.nfev <= 7 and off.rss < 56.93
+    # converged to a small fraction of the standard errors: both runs agree within 0.05 sigma
+    for name in ("K", "gamma0", "R0"):
+        assert abs(off.values[name] - result.values[name]) < 0.05 * result.stderr[name], name
+
+
+# --- uncertainty: intervals and correlations in the outputs ------------------------------------------------
+def test_bootstrap_matches_the_linearised_standard_error_in_a_nearly_linear_fit(tmp_path):
+    data = synthetic_data("neo-hooke", 0.3, GAMMA0, R0, 0.5 * R0, stretch_min=1.0, stretch_max=2.0, inflation=12,
+                          deflation=0, noise=0.3, seed=4)
+    result = fit(data, 0.5 * R0, "neo-hooke", "sector", gamma0=GAMMA0, r0=R0)
+    samples = bootstrap(result, 300, seed=1)
+    se = result.stderr["K"]
+    assert np.std(samples["K"], ddof=1) == pytest.approx(se, rel=0.15)  # one parameter, nearly linear
+    low, high, how = result.interval("K", result.values["K"], se)
+    assert how == "bootstrap 300" and low < result.values["K"] < high
+    assert (high - low) / (4 * se) == pytest.approx(1.0, rel=0.2)
+    assert "gamma0" not in result.intervals  # fixed: no interval
+
+
+def test_results_csv_has_intervals_and_correlations_after_the_required_columns(tmp_path):
+    import csv
+
+    from analysis.elastometry.report import write_results_csv
+
+    data = synthetic_data(stretch_min=1.0, stretch_max=2.5, inflation=10, deflation=0, noise=0.3, seed=2)
+    result = fit(data, 4.2e-4, "neo-hooke", "sector", gamma0=GAMMA0)
+    rows = list(csv.reader(write_results_csv(result, tmp_path / "r.csv").open()))
+    assert rows[0][:4] == ["parameter", "value", "stderr", "unit"]
+    assert rows[0][4:] == ["ci_low", "ci_high", "ci_method", "corr_K", "corr_R0"]
+    table = {r[0]: r for r in rows[1:]}
+    value, se = float(table["K"][1]), float(table["K"][2])
+    assert table["K"][6] == "wald" and float(table["K"][4]) == pytest.approx(value - 2 * se, rel=1e-12)
+    assert float(table["K"][7]) == pytest.approx(1.0) and abs(float(table["K"][8])) < 1  # corr(K, K), corr(K, R0)
+    assert float(table["K"][8]) == pytest.approx(float(table["R0"][7]), rel=1e-12)  # symmetric
+    assert table["gamma0"][6] == "" and table["gamma0"][4] == "nan"  # fixed
+
+
+# --- the validity map ---------------------------------------------------------------------------------------
+def test_validity_map_sector_formula_is_exact_for_gibbs_and_covers_the_data():
+    """For a Gibbs interface the droploon is a spherical cap: the sector formula is exact, the sphere one is not."""
+    from shells import analytic
+
+    from analysis.elastometry.report import validity_map
+
+    rho = 0.5
+    data = synthetic_data("gibbs", 2 * GAMMA0, GAMMA0, R0, rho * R0, stretch_min=1.05, stretch_max=2.2, inflation=6,
+                          deflation=0)
+    result = fit(data, rho * R0, "gibbs", "sector", gamma0=GAMMA0, r0=R0)
+    vm = validity_map(result, rhos=3, stretches=5)
+    lam, rhos = vm.map_area_stretch.values, vm.map_capillary_ratio.values
+    assert rho in rhos and lam.min() == pytest.approx(result.area_stretch.min()) and lam.max() == pytest.approx(
+        result.area_stretch.max())
+    assert np.isfinite(vm.map_sector_error.values).all()
+    assert np.nanmax(vm.map_sector_error.values) < 1e-7  # the shape equations solved on each branch = the cap
+    law = shells.law_from_name("gibbs", 2.0)
+    expected = np.abs(analytic.sphere_pressure(law, lam)[None, :] / analytic.sector_pressure(law, rhos[:, None],
+                                                                                                lam[None, :]) - 1)
+    np.testing.assert_allclose(vm.map_sphere_error.values, expected, rtol=1e-6, atol=1e-9)
+    assert np.nanmax(vm.map_sphere_error.values) > 0.01
+
+
+# --- the Bond number of every point ---------------------------------------------------------------------------
+def test_point_bond_numbers_use_the_current_radius_and_the_cli_names_the_rows(tmp_path, capsys):
+    from analysis.elastometry.report import point_bond_numbers
+
+    rn = 0.5 * R0
+    data = synthetic_data("neo-hooke", 0.3, GAMMA0, R0, rn, stretch_min=1.0, stretch_max=2.5, inflation=8, deflation=0)
+    result = fit(data, rn, "neo-hooke", "sector", gamma0=GAMMA0, r0=R0)
+    # the cap of the measured volume on the rim, independently: V = pi h (h^2 + 3 Rn^2)/6, R = (h^2 + Rn^2)/(2h)
+    h = np.array([np.roots([np.pi / 6, 0.0, np.pi * rn ** 2 / 2, -v]).real.max() for v in data.control])
+    radius = (h ** 2 + rn ** 2) / (2 * h)
+    np.testing.assert_allclose(point_bond_numbers(result, 50.0), 50.0 * 9.81 * radius ** 2 / GAMMA0, rtol=1e-8)
+    # a density difference at which only the largest drops pass Bo = 0.01
+    delta = 0.01 * GAMMA0 / (9.81 * np.sort(radius ** 2)[-3])
+    path = write_csv(data, tmp_path / "d.csv")
+    assert main(["fit", str(path), "--rn", str(rn), "--method", "sector", "--gamma0", str(GAMMA0), "--r0", str(R0),
+                 "--density-difference", repr(float(delta) * 1.000001), "--out", str(tmp_path / "f.csv")]) == 0
+    text = capsys.readouterr().out
+    assert "gravity is not negligible (Bo > 0.01) at 3 of 8 points, rows 6-8" in text
+    header = (tmp_path / "f_residuals.csv").read_text().splitlines()[0]
+    assert header.endswith("bond_number [1]")
