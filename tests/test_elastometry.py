@@ -9,9 +9,9 @@ import pytest
 import shells
 from analysis.elastometry import (
     DataError,
-    bootstrap,
     PressureData,
     SmallStrainWarning,
+    bootstrap,
     compare_laws,
     fit,
     profile_interval,
@@ -340,9 +340,8 @@ def test_results_csv_has_intervals_and_correlations_after_the_required_columns(t
 # --- the validity map ---------------------------------------------------------------------------------------
 def test_validity_map_sector_formula_is_exact_for_gibbs_and_covers_the_data():
     """For a Gibbs interface the droploon is a spherical cap: the sector formula is exact, the sphere one is not."""
-    from shells import analytic
-
     from analysis.elastometry.report import validity_map
+    from shells import analytic
 
     rho = 0.5
     data = synthetic_data("gibbs", 2 * GAMMA0, GAMMA0, R0, rho * R0, stretch_min=1.05, stretch_max=2.2, inflation=6,

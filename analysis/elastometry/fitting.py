@@ -1,12 +1,13 @@
 """Least-squares fits of (K, gamma0, R0) to measured pressures, with uncertainties and model comparison.
 
 A study module (``shells`` inside functions only).  The fitted parameters are SI:
-K [N/m] (alpha = K / gamma0), gamma0 [N/m] and R0 [m]; any of them can be fixed.  The unknowns
-are the logarithms of the parameters (they stay positive); the residuals are
-r_i = (DeltaP_model,i - DeltaP_i) / s_i (s_i = pressure_err_Pa, or 1 Pa if not given).  The full
-model is fitted by Gauss-Newton with step halving and the exact Jacobian (implicit-function
-theorem, :class:`~analysis.elastometry.models.FullModel`); the sphere and sector models, closed
-forms costing microseconds, by ``scipy.optimize.least_squares`` (Levenberg-Marquardt) with finite
+K [N/m] (alpha = K / gamma0), gamma0 [N/m] and R0 [m]; any of them can be fixed.  The residuals
+are r_i = (DeltaP_model,i - DeltaP_i) / s_i (s_i = pressure_err_Pa, or 1 Pa if not given).  The
+full model is fitted by Gauss-Newton with step halving and the exact Jacobian (implicit-function
+theorem, :class:`~analysis.elastometry.models.FullModel`) in the parameters themselves in units
+of their start (linear: the valley of the RSS is nearly straight there); the sphere and sector
+models, closed forms costing microseconds, by ``scipy.optimize.least_squares``
+(Levenberg-Marquardt, in the logarithms of the parameters, which stay positive) with finite
 differences.  Starts: a grid search over alpha and a fit from each basin (:func:`fit`).
 
 Standard errors: C = s^2 (J^T J)^-1 at the optimum, scaled by the residual variance
@@ -304,7 +305,7 @@ def _gauss_newton(residual, jacobian, u0, max_iter: int = 40, tol: float = 1e-10
     point of the last ``residual`` call, so that a rejected trial step costs the solves only and
     an accepted one adds the sensitivities.  The step is the least-squares solution of
     J du = -r (SVD, robust to the strong correlation of K, gamma0 and R0), halved until the RSS
-    decreases; a rejected trial point is first corrected along the curvature it shows (a
+    decreases (starting from 4 times the last accepted fraction, at most 1); a rejected trial point is first corrected along the curvature it shows (a
     second-order correction, one more evaluation) before the step is halved.  Converged when the
     step is below ``tol``, when the decrease the linear model predicts is at the rounding level
     of the RSS, or when the step is below ``se_tol`` standard errors in the metric of the fit,
@@ -320,6 +321,7 @@ def _gauss_newton(residual, jacobian, u0, max_iter: int = 40, tol: float = 1e-10
     rss = float(r @ r)
     nfev = 1
     dof = max(len(r) - len(u), 1)
+    t_last = 1.0
     for _ in range(max_iter):
         if nfev >= max_nfev:
             return u, nfev, f"Gauss-Newton stopped after {nfev} model evaluations (a flat valley of the RSS)"
@@ -327,7 +329,7 @@ def _gauss_newton(residual, jacobian, u0, max_iter: int = 40, tol: float = 1e-10
         predicted = rss - float(np.sum((r + J @ step) ** 2))
         if predicted <= 1e-12 * rss or float(np.max(np.abs(step))) < tol or predicted <= se_tol ** 2 * rss / dof:
             return u, nfev, ""
-        t = 1.0
+        t = min(1.0, 4.0 * t_last)  # in a curved valley the last accepted fraction is a better first guess than 1
         for _halving in range(12):
             trial = u + t * step
             try:
@@ -356,7 +358,7 @@ def _gauss_newton(residual, jacobian, u0, max_iter: int = 40, tol: float = 1e-10
             t *= 0.5
         else:
             return u, nfev, "no decrease of the residual along the Gauss-Newton step"
-        u, r, rss = trial, r_new, rss_new
+        u, r, rss, t_last = trial, r_new, rss_new, t
         J = jacobian(u)
     return u, nfev, f"Gauss-Newton stopped after {max_iter} iterations"
 
@@ -447,11 +449,11 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
         Drop points below the critical stretch of the starting estimate (a message lists them).
     start : dict, optional
         Starting values of K, gamma0, R0.  Default: a grid search over alpha (R0 on a fine grid,
-        gamma0 by linear least squares), a fit from each local minimum of its profile (for 'full':
-        sector fits first, then full fits from the ``basins`` best of them); the best is returned.
+        gamma0 by linear least squares), a fit from each local minimum of its profile, the best
+        returned; for 'full' these are sector fits, screened by :func:`_screen_starts`, and one
+        full fit runs from the most promising.
     basins : int
-        How many full-model fits to run from the best sector fits (method 'full'); each runs
-        with a budget of 25 model evaluations, and the best is then continued to convergence.
+        How many sector fits (the best by RSS) are screened as starts of the full fit.
     max_nfev : int
         Budget of full-model evaluations of the Gauss-Newton iteration.
 
