@@ -509,8 +509,8 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
         if len(guesses) > 1:
             best.messages.append(
                 f"started from the best of {len(guesses)} sector fits from the basins of a grid search over alpha "
-                f"(alpha = {', '.join(format(g['K'] / g['gamma0'], '.3g') for g in guesses)}; RSS of one full-model "
-                f"Gauss-Newton step predicted on a subset of the points: {', '.join(format(v, '.4g') for v in predicted)})")
+                f"(alpha = {', '.join(format(g['K'] / g['gamma0'], '.3g') for g in guesses)}; RSS that one "
+                f"full-model Gauss-Newton step from each is predicted to reach: {', '.join(format(v, '.4g') for v in predicted)})")
         return best
     if start is None:  # multi-start: one fit from each basin of the grid search, the best is kept
         candidates = []

@@ -144,12 +144,16 @@ class FullModel:
         start = int(np.argmin(np.abs(np.log(targets[order]))))
         visit = list(order[start:]) + list(order[:start][::-1])
         out: list = [None] * len(targets)
-        previous = None
+        previous = before = None
         for rank, i in enumerate(visit):
             if rank == len(order) - start:  # turning back to the deflation side: restart from the first point
-                previous = out[visit[0]]
+                previous, before = out[visit[0]], None
+            secant = None  # on a first pass: the line through the last two solutions, extended to this control
+            if previous is not None and before is not None and previous.target != before.target:
+                secant = previous.w + (previous.w - before.w) * ((float(targets[i]) - previous.target)
+                                                                 / (previous.target - before.target))
             candidates = [w for w in (self._predicted(i, K / gamma0, self.rn / r0, float(targets[i])), self._states[i],
-                                      None if previous is None else previous.w) if w is not None]
+                                      secant, None if previous is None else previous.w) if w is not None]
             sol = None
             for w0 in candidates:
                 trial = solve_discretised(disc, self.control_name, float(targets[i]), w0)
@@ -168,7 +172,7 @@ class FullModel:
                     continue
             self._states[i] = sol.w
             out[i] = sol
-            previous = sol
+            previous, before = sol, previous
             self.area_stretch[i] = sol.area_stretch
             self.volume_stretch[i] = sol.volume_stretch
         if all(s is not None for s in out):  # kept for evaluate / jacobian at the same parameters
