@@ -305,8 +305,9 @@ def _gauss_newton(residual, jacobian, u0, max_iter: int = 40, tol: float = 1e-10
     point of the last ``residual`` call, so that a rejected trial step costs the solves only and
     an accepted one adds the sensitivities.  The step is the least-squares solution of
     J du = -r (SVD, robust to the strong correlation of K, gamma0 and R0), halved until the RSS
-    decreases (starting from 4 times the last accepted fraction, at most 1); a rejected trial point is first corrected along the curvature it shows (a
-    second-order correction, one more evaluation) before the step is halved.  Converged when the
+    decreases (starting from twice the last accepted fraction, at most 1); once a trial point is
+    rejected, the curvature its residual shows gives a second-order path (geodesic acceleration),
+    tried at the same fraction and then halved along.  Converged when the
     step is below ``tol``, when the decrease the linear model predicts is at the rounding level
     of the RSS, or when the step is below ``se_tol`` standard errors in the metric of the fit,
     ||J du|| <= se_tol s with s^2 = RSS/(n - p), i.e. the chi^2 would drop by less than
@@ -329,9 +330,10 @@ def _gauss_newton(residual, jacobian, u0, max_iter: int = 40, tol: float = 1e-10
         predicted = rss - float(np.sum((r + J @ step) ** 2))
         if predicted <= 1e-12 * rss or float(np.max(np.abs(step))) < tol or predicted <= se_tol ** 2 * rss / dof:
             return u, nfev, ""
-        t = min(1.0, 4.0 * t_last)  # in a curved valley the last accepted fraction is a better first guess than 1
+        t = min(1.0, 2.0 * t_last)  # in a curved valley the last accepted fraction is a better first guess than 1
+        acceleration = None  # d^2u/dt^2 of the path through the valley, once a rejected trial has shown its curvature
         for _halving in range(12):
-            trial = u + t * step
+            trial = u + t * step if acceleration is None else u + t * step + 0.5 * t * t * acceleration
             try:
                 r_new = residual(trial)
                 rss_new = float(r_new @ r_new)
@@ -340,21 +342,13 @@ def _gauss_newton(residual, jacobian, u0, max_iter: int = 40, tol: float = 1e-10
             nfev += 1
             if rss_new < rss:
                 break
-            if np.isfinite(rss_new) and nfev < max_nfev:
-                # a curved valley: the second-order correction moves the trial point back towards where the
-                # linear model put it, along the curvature the rejected residual shows,
-                # r(u + t du) - (r + t J du) = (t^2/2) r'' + ...  (geodesic acceleration, Transtrum & Sethna)
-                correction = np.linalg.lstsq(J, -(r_new - r - t * (J @ step)), rcond=1e-14)[0]
-                corrected = trial + correction
-                try:
-                    r_new = residual(corrected)
-                    rss_new = float(r_new @ r_new)
-                except Exception:
-                    rss_new = math.inf
-                nfev += 1
-                if rss_new < rss:
-                    trial = corrected
-                    break
+            if acceleration is None and np.isfinite(rss_new) and nfev < max_nfev:
+                # a curved valley: the rejected residual shows the curvature along the step,
+                # r(u + t du) - (r + t J du) = (t^2/2) r'' + ..., and the path u + t du + (t^2/2) a with
+                # J a = -r'' (geodesic acceleration, Transtrum & Sethna) follows the valley; try it at this t,
+                # then halve along it
+                acceleration = 2.0 / (t * t) * np.linalg.lstsq(J, -(r_new - r - t * (J @ step)), rcond=1e-10)[0]
+                continue
             t *= 0.5
         else:
             return u, nfev, "no decrease of the residual along the Gauss-Newton step"
