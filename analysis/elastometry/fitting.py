@@ -694,7 +694,7 @@ def profile_intervals(result: FitResult, parameters: Optional[Sequence[str]] = N
     """Profile-likelihood 2-sigma intervals of the fitted parameters, stored in ``result.intervals``.
 
     One :func:`profile_interval` per parameter (each a few refits of the others: for the full
-    model about 10-20 s a parameter on 50 points).  A side where the profile does not reach the
+    model about 3 s a parameter on the 50 points of the example with gamma0 fixed).  A side where the profile does not reach the
     level is reported as nan.  Returns {parameter: (low, high, 'profile')}.
     """
     out = {}
