@@ -1,12 +1,13 @@
 """Least-squares fits of (K, gamma0, R0) to measured pressures, with uncertainties and model comparison.
 
 A study module (``shells`` inside functions only).  The fitted parameters are SI:
-K [N/m] (alpha = K / gamma0), gamma0 [N/m] and R0 [m]; any of them can be fixed.  The unknowns
-are the logarithms of the parameters (they stay positive); the residuals are
-r_i = (DeltaP_model,i - DeltaP_i) / s_i (s_i = pressure_err_Pa, or 1 Pa if not given).  The full
-model is fitted by Gauss-Newton with step halving and the exact Jacobian (implicit-function
-theorem, :class:`~analysis.elastometry.models.FullModel`); the sphere and sector models, closed
-forms costing microseconds, by ``scipy.optimize.least_squares`` (Levenberg-Marquardt) with finite
+K [N/m] (alpha = K / gamma0), gamma0 [N/m] and R0 [m]; any of them can be fixed.  The residuals
+are r_i = (DeltaP_model,i - DeltaP_i) / s_i (s_i = pressure_err_Pa, or 1 Pa if not given).  The
+full model is fitted by Gauss-Newton with step halving and the exact Jacobian (implicit-function
+theorem, :class:`~analysis.elastometry.models.FullModel`) in the parameters themselves in units
+of their start (linear: the valley of the RSS is nearly straight there); the sphere and sector
+models, closed forms costing microseconds, by ``scipy.optimize.least_squares``
+(Levenberg-Marquardt, in the logarithms of the parameters, which stay positive) with finite
 differences.  Starts: a grid search over alpha and a fit from each basin (:func:`fit`).
 
 Standard errors: C = s^2 (J^T J)^-1 at the optimum, scaled by the residual variance
@@ -26,7 +27,7 @@ import numpy as np
 from .data import DataError, PressureData
 from .models import METHODS, FullModel, make_law, predict_simple, reference_volume_si, sector_area_stretch, sphere_area_stretch
 
-__all__ = ["FitResult", "fit", "compare_laws", "profile_interval", "FIT_PARAMETERS", "UNITS", "SmallStrainWarning"]
+__all__ = ["FitResult", "fit", "compare_laws", "profile_interval", "profile_intervals", "bootstrap", "FIT_PARAMETERS", "UNITS", "SmallStrainWarning"]
 
 FIT_PARAMETERS = ("K", "gamma0", "R0")
 UNITS = {"K": "N/m", "G_h0": "N/m", "gamma0": "N/m", "R0": "m", "V0": "m^3", "alpha": "1", "capillary_ratio": "1",
@@ -66,6 +67,10 @@ class FitResult:
     nfev: int = 0
     seconds: float = 0.0
     weighted: bool = False
+    #: parameter -> (low, high, method) from :func:`profile_intervals` or :func:`bootstrap`; the others
+    #: get the Wald interval value +- 2 stderr (:meth:`interval`)
+    intervals: Dict[str, tuple] = field(default_factory=dict)
+    bootstrap_samples: Dict[str, np.ndarray] = field(default_factory=dict)  # parameter -> replicate values
 
     # ------------------------------------------------------------------ numbers
     @property
@@ -160,14 +165,32 @@ class FitResult:
         rows.append(("residual_rms", self.residual_rms, math.nan, UNITS["residual_rms"]))
         return rows
 
+    def interval(self, name: str, value: float, stderr: float) -> tuple:
+        """(low, high, method) of a parameter: the stored profile or bootstrap interval, else value +- 2 stderr."""
+        if name in self.intervals:
+            return tuple(self.intervals[name])
+        if not (np.isfinite(stderr) and stderr > 0):  # fixed, or not applicable
+            return (math.nan, math.nan, "")
+        return (value - 2.0 * stderr, value + 2.0 * stderr, "wald")
+
+    def table_with_intervals(self) -> List[tuple]:
+        """Rows (parameter, value, stderr, unit, ci_low, ci_high, ci_method): :meth:`table` with the 2-sigma intervals."""
+        return [(name, value, se, unit, *self.interval(name, value, se)) for name, value, se, unit in self.table()]
+
     def summary(self) -> str:
         lines = [f"{self.model} skin, {self.method} model: {self.n} points, {self.k} fitted parameters "
                  f"({self.nfev} model evaluations, {self.seconds:.2f} s)"]
         fixed = set(FIT_PARAMETERS) - set(self.fitted)
-        for name, value, se, unit in self.table():
+        for name, value, se, unit, low, high, how in self.table_with_intervals():
             tag = " (fixed)" if name in fixed else ""
             err = "" if math.isnan(se) else f" +- {se:.3g}"
-            lines.append(f"  {name:16s} = {value:.6g}{err} {unit}{tag}")
+            ci = f"  [{low:.6g}, {high:.6g}] ({how} 2-sigma)" if how else ""
+            lines.append(f"  {name:16s} = {value:.6g}{err} {unit}{tag}{ci}")
+        if self.k > 1:
+            corr = self.correlation
+            lines.append("  correlation      " + " ".join(f"{n:>9s}" for n in self.fitted))
+            for a, name in enumerate(self.fitted):
+                lines.append(f"  {name:16s} " + " ".join(f"{corr[a, b]:9.5f}" for b in range(self.k)))
         lines.append(f"  AIC = {self.aic:.2f}, BIC = {self.bic:.2f}, lambda_A in [{np.min(self.area_stretch):.4g}, "
                      f"{np.max(self.area_stretch):.4g}]")
         lines += [f"  note: {m}" for m in self.messages]
@@ -217,29 +240,33 @@ def _grid_starts(data: PressureData, model, law_parameters, rn, fixed, method, b
         alphas = np.array([fixed["K"] / fixed["gamma0"]])
     else:
         alphas = np.geomspace(0.05, 300, 31)
-    profile = []
+    profile: List[tuple] = []
     for alpha in alphas:
-        best: tuple = (math.inf, None)
-        for r0 in radii:
-            try:
-                unit = predict_simple(simple, model, law_parameters, alpha, 1.0, r0, rn, data.kind, data.control)
-            except ValueError:
-                continue
-            if not np.all(np.isfinite(unit)):
-                continue
+        try:  # every radius at once (the closed forms broadcast over R0 x points)
+            units = np.asarray(predict_simple(simple, model, law_parameters, alpha, 1.0, radii[:, None], rn, data.kind,
+                                              data.control[None, :]), dtype=np.float64).reshape(radii.size, len(data))
+        except ValueError:  # one radius outside the model's range: one at a time
+            units = np.full((radii.size, len(data)), np.nan)
+            for k, r0 in enumerate(radii):
+                try:
+                    units[k] = predict_simple(simple, model, law_parameters, alpha, 1.0, r0, rn, data.kind, data.control)
+                except ValueError:
+                    continue
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             if "gamma0" in fixed:
-                g = fixed["gamma0"]
+                g = np.full(radii.size, fixed["gamma0"])
             elif "K" in fixed:
-                g = fixed["K"] / alpha
-            else:
-                denom = np.sum((w * unit) ** 2)
-                g = float(np.sum(w ** 2 * unit * data.pressure) / denom) if denom > 0 else -1.0
-            if g <= 0:
-                continue
-            rss = float(np.sum((w * (g * unit - data.pressure)) ** 2))
-            if rss < best[0]:
-                best = (rss, {"K": alpha * g, "gamma0": g, "R0": float(r0)})
-        profile.append(best)
+                g = np.full(radii.size, fixed["K"] / alpha)
+            else:  # linear least squares for gamma0 at each radius
+                denom = np.sum((w * units) ** 2, axis=1)
+                g = np.where(denom > 0, np.sum(w ** 2 * units * data.pressure, axis=1) / denom, -1.0)
+            rss = np.sum((w * (g[:, None] * units - data.pressure)) ** 2, axis=1)
+        ok = np.isfinite(rss) & np.all(np.isfinite(units), axis=1) & (g > 0)
+        if not ok.any():
+            profile.append((math.inf, None))
+            continue
+        k = int(np.argmin(np.where(ok, rss, np.inf)))
+        profile.append((float(rss[k]), {"K": float(alpha * g[k]), "gamma0": float(g[k]), "R0": float(radii[k])}))
     values = np.array([p[0] for p in profile])
     if not np.isfinite(values).any():
         raise DataError(f"{data.source}: no starting point found: the {simple} model gives no positive pressures for these data")
@@ -270,47 +297,135 @@ def _critical_exclusion(data: PressureData, model, law_parameters, rn, values, m
     return np.asarray(stretch) > critical * (1.0 + 1e-3), float(critical)
 
 
-def _gauss_newton(evaluate, u0, max_iter: int = 40, tol: float = 1e-10, max_nfev: int = 80):
+def _gauss_newton(residual, jacobian, u0, max_iter: int = 40, tol: float = 1e-10, max_nfev: int = 80,
+                  se_tol: float = 1e-2):
     """Gauss-Newton with the exact Jacobian and step halving (the full model).
 
-    ``evaluate(u) -> (residuals, Jacobian in u)``; every trial point is evaluated with its
-    Jacobian (one set of solves gives both).  The step is the least-squares solution of
+    ``residual(u) -> r`` (raises outside the range of the model) and ``jacobian(u) -> J`` at the
+    point of the last ``residual`` call, so that a rejected trial step costs the solves only and
+    an accepted one adds the sensitivities.  The step is the least-squares solution of
     J du = -r (SVD, robust to the strong correlation of K, gamma0 and R0), halved until the RSS
-    decreases.  Converged when the step is below ``tol`` (log parameters) or the decrease the
-    linear model predicts is at the rounding level of the RSS.  Returns (u, evaluations, message).
+    decreases (starting from twice the last accepted fraction, at most 1); once a trial point is
+    rejected, the curvature its residual shows gives a second-order path (geodesic acceleration),
+    tried at the same fraction and then halved along.  Converged when the
+    step is below ``tol``, when the decrease the linear model predicts is at the rounding level
+    of the RSS, or when the step is below ``se_tol`` standard errors in the metric of the fit,
+    ||J du|| <= se_tol s with s^2 = RSS/(n - p), i.e. the chi^2 would drop by less than
+    ``se_tol``^2 (statistically converged: with a nonzero residual Gauss-Newton converges only
+    linearly, and the remaining steps would move the parameters by a negligible fraction of
+    their uncertainty in every direction, the well-determined combinations included).  Returns
+    (u, evaluations, message).
     """
     u = np.asarray(u0, dtype=float)
-    r, J = evaluate(u)
+    r = residual(u)
+    J = jacobian(u)
     rss = float(r @ r)
     nfev = 1
+    dof = max(len(r) - len(u), 1)
+    t_last = 1.0
     for _ in range(max_iter):
         if nfev >= max_nfev:
             return u, nfev, f"Gauss-Newton stopped after {nfev} model evaluations (a flat valley of the RSS)"
-        step = np.linalg.lstsq(J, -r, rcond=1e-14)[0]
+        step = np.linalg.lstsq(J, -r, rcond=1e-10)[0]  # a direction at the rounding level is left alone
         predicted = rss - float(np.sum((r + J @ step) ** 2))
-        if predicted <= 1e-12 * rss or float(np.max(np.abs(step))) < tol:
+        if predicted <= 1e-12 * rss or float(np.max(np.abs(step))) < tol or predicted <= se_tol ** 2 * rss / dof:
             return u, nfev, ""
-        t = 1.0
+        t = min(1.0, 2.0 * t_last)  # in a curved valley the last accepted fraction is a better first guess than 1
+        acceleration = None  # d^2u/dt^2 of the path through the valley, once a rejected trial has shown its curvature
         for _halving in range(12):
+            trial = u + t * step if acceleration is None else u + t * step + 0.5 * t * t * acceleration
             try:
-                r_new, J_new = evaluate(u + t * step)
+                r_new = residual(trial)
                 rss_new = float(r_new @ r_new)
             except Exception:  # outside the range of the model: shorten the step
                 rss_new = math.inf
             nfev += 1
             if rss_new < rss:
                 break
+            if acceleration is None and np.isfinite(rss_new) and nfev < max_nfev:
+                # a curved valley: the rejected residual shows the curvature along the step,
+                # r(u + t du) - (r + t J du) = (t^2/2) r'' + ..., and the path u + t du + (t^2/2) a with
+                # J a = -r'' (geodesic acceleration, Transtrum & Sethna) follows the valley; try it at this t,
+                # then halve along it
+                acceleration = 2.0 / (t * t) * np.linalg.lstsq(J, -(r_new - r - t * (J @ step)), rcond=1e-10)[0]
+                continue
             t *= 0.5
         else:
             return u, nfev, "no decrease of the residual along the Gauss-Newton step"
-        u, r, J, rss = u + t * step, r_new, J_new, rss_new
+        u, r, rss, t_last = trial, r_new, rss_new, t
+        J = jacobian(u)
     return u, nfev, f"Gauss-Newton stopped after {max_iter} iterations"
+
+
+def _screen_starts(data: PressureData, model, law_parameters, rn, fixed, guesses, nodes: int = 10):
+    """The most promising start of a full-model fit among ``guesses`` (cheap-model fits), and the predictions.
+
+    The cheap models hardly determine the third parameter (for neo-Hooke the sector formula
+    depends on gamma0 + K/3 and K A0(R0)^3 only: an exactly flat valley), so their fits from
+    different basins lie along a valley on which the full model's RSS differs.  For each guess
+    the Gauss-Newton step of the full model is computed on all points and the guess whose step
+    the linear model predicts to reach the lowest RSS is returned (the RSS at the guess itself is
+    a poor guide: the full model shifts the well-determined combinations too).  To keep this
+    cheap the full model is solved at ``nodes`` Chebyshev nodes in ln(control) across the data
+    only, and its difference from the sector model (pressures and Jacobian, smooth in the
+    control) is interpolated to the points: the sector model at every point plus that
+    correction (its error, ~1e-4 of the pressures, is far below what separates the basins).
+    Returns (best guess, predicted RSS of each guess).
+    """
+    from scipy.interpolate import BarycentricInterpolator
+
+    names = [n for n in FIT_PARAMETERS if n not in fixed]
+    cols = [FIT_PARAMETERS.index(n) for n in names]
+    weights = 1.0 / data.pressure_err if data.pressure_err is not None else np.ones(len(data))
+    x = np.log(data.control)
+    if len(data) > nodes + 2:
+        lo, hi = float(np.min(x)), float(np.max(x))
+        at = lo + (hi - lo) * (1.0 + np.cos(np.pi * np.arange(nodes) / (nodes - 1))) / 2.0
+    else:
+        at = x
+
+    def simple(values, control):
+        p = predict_simple("sector", model, law_parameters, values["K"], values["gamma0"], values["R0"], rn, data.kind,
+                           control)
+        jac = np.zeros((np.size(control), 3))
+        for k in cols:  # central differences: closed forms
+            h = 1e-6 * values[FIT_PARAMETERS[k]]
+            up, down = dict(values), dict(values)
+            up[FIT_PARAMETERS[k]] += h
+            down[FIT_PARAMETERS[k]] -= h
+            jac[:, k] = (predict_simple("sector", model, law_parameters, up["K"], up["gamma0"], up["R0"], rn, data.kind,
+                                        control)
+                         - predict_simple("sector", model, law_parameters, down["K"], down["gamma0"], down["R0"], rn,
+                                          data.kind, control)) / (2 * h)
+        return np.asarray(p, dtype=float), jac
+
+    predictions = []
+    for guess in guesses:
+        try:
+            full = FullModel(model, law_parameters, rn, data.kind, np.exp(at))
+            p_full, jac_full = full.evaluate(guess["K"], guess["gamma0"], guess["R0"])
+            if at is x:
+                p, jac = p_full, jac_full
+            else:
+                p_sector, jac_sector = simple(guess, np.exp(at))
+                p, jac = simple(guess, data.control)
+                p = p + BarycentricInterpolator(at, p_full - p_sector)(x)
+                jac = jac + BarycentricInterpolator(at, jac_full - jac_sector)(x)
+        except Exception:  # no equilibrium somewhere at this guess
+            predictions.append(math.inf)
+            continue
+        r = (p - data.pressure) * weights
+        J = jac[:, cols] * np.array([guess[n] for n in names])[None, :] * weights[:, None]
+        step = np.linalg.lstsq(J, -r, rcond=1e-14)[0]
+        predictions.append(float(np.sum((r + J @ step) ** 2)))
+    best = int(np.argmin(predictions))
+    return guesses[best], predictions
 
 
 def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "full", *, gamma0: Optional[float] = None,
         r0: Optional[float] = None, K: Optional[float] = None, law_parameters: Optional[Dict[str, float]] = None,
         exclude_below_critical: bool = True, start: Optional[Dict[str, float]] = None, tol: float = 1e-10,
-        basins: int = 2, max_nfev: int = 80) -> FitResult:
+        basins: int = 4, max_nfev: int = 80) -> FitResult:
     """Fit the skin modulus K, the tension gamma0 and the reference radius R0 to measured pressures.
 
     Parameters
@@ -328,11 +443,11 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
         Drop points below the critical stretch of the starting estimate (a message lists them).
     start : dict, optional
         Starting values of K, gamma0, R0.  Default: a grid search over alpha (R0 on a fine grid,
-        gamma0 by linear least squares), a fit from each local minimum of its profile (for 'full':
-        sector fits first, then full fits from the ``basins`` best of them); the best is returned.
+        gamma0 by linear least squares), a fit from each local minimum of its profile, the best
+        returned; for 'full' these are sector fits, screened by :func:`_screen_starts`, and one
+        full fit runs from the most promising.
     basins : int
-        How many full-model fits to run from the best sector fits (method 'full'); each runs
-        with a budget of 25 model evaluations, and the best is then continued to convergence.
+        How many sector fits (the best by RSS) are screened as starts of the full fit.
     max_nfev : int
         Budget of full-model evaluations of the Gauss-Newton iteration.
 
@@ -363,40 +478,47 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
     t_start = time.perf_counter()
     messages: List[str] = []
     excluded: Dict[int, str] = {}
+    if start is None and method == "full":  # sector fits from the basins of the grid, one full fit from the best
+        firsts = []
+        for guess in _grid_starts(data, model, law_parameters, rn, fixed, method):
+            try:
+                firsts.append(fit(data, rn, model, "sector", gamma0=gamma0, r0=r0, K=K, law_parameters=law_parameters,
+                                  exclude_below_critical=exclude_below_critical, start=guess, tol=1e-10))
+            except Exception:  # a basin where the sector fit fails is skipped
+                continue
+        if not firsts:
+            raise DataError(f"{data.source}: the sector-model fits that start the full fit all failed")
+        firsts.sort(key=lambda r: r.rss)
+        guesses = [dict(f.values) for f in firsts[:basins]]
+        if len(guesses) > 1:
+            kept = np.ones(len(data), bool)  # the points every guess keeps (the critical exclusion depends on it)
+            for f in firsts[:basins]:
+                kept &= ~np.isin(data.rows, list(f.excluded))
+            choice, predicted = _screen_starts(data.subset(kept), model, law_parameters, rn, fixed, guesses)
+        else:
+            choice, predicted = guesses[0], [math.nan]
+        best = fit(data, rn, model, method, gamma0=gamma0, r0=r0, K=K, law_parameters=law_parameters,
+                   exclude_below_critical=exclude_below_critical, start=choice, tol=tol, max_nfev=max_nfev)
+        best.seconds = time.perf_counter() - t_start
+        if len(guesses) > 1:
+            best.messages.append(
+                f"started from the best of {len(guesses)} sector fits from the basins of a grid search over alpha "
+                f"(alpha = {', '.join(format(g['K'] / g['gamma0'], '.3g') for g in guesses)}; RSS that one "
+                f"full-model Gauss-Newton step from each is predicted to reach: {', '.join(format(v, '.4g') for v in predicted)})")
+        return best
     if start is None:  # multi-start: one fit from each basin of the grid search, the best is kept
-        starts = _grid_starts(data, model, law_parameters, rn, fixed, method)
-        if method == "full":  # the sector fits of the basins, then the full model from the best few
-            firsts = []
-            for guess in starts:
-                try:
-                    firsts.append(fit(data, rn, model, "sector", gamma0=gamma0, r0=r0, K=K, law_parameters=law_parameters,
-                                      exclude_below_critical=exclude_below_critical, start=guess, tol=1e-10))
-                except Exception:  # a basin where the sector fit fails is skipped
-                    continue
-            if not firsts:
-                raise DataError(f"{data.source}: the sector-model fits that start the full fit all failed")
-            firsts.sort(key=lambda r: r.rss)
-            starts = [dict(f.values) for f in firsts[:basins]]
         candidates = []
         failure = ""
-        budget = 25 if (method == "full" and len(starts) > 1) else max_nfev
-        for guess in starts:
+        for guess in _grid_starts(data, model, law_parameters, rn, fixed, method):
             try:
                 candidates.append(fit(data, rn, model, method, gamma0=gamma0, r0=r0, K=K, law_parameters=law_parameters,
                                       exclude_below_critical=exclude_below_critical, start=guess, tol=tol,
-                                      max_nfev=budget))
+                                      max_nfev=max_nfev))
             except Exception as exc:
                 failure = str(exc)
         if not candidates:
             raise DataError(f"{data.source}: the {method}-model fit failed from every starting point ({failure})")
         best = min(candidates, key=lambda r: r.rss)
-        if budget < max_nfev and any("model evaluations" in m for m in best.messages):  # continue the best one
-            previous = best
-            best = fit(previous.data, rn, model, method, gamma0=gamma0, r0=r0, K=K, law_parameters=law_parameters,
-                       exclude_below_critical=False, start=dict(previous.values), tol=tol, max_nfev=max_nfev)
-            best.nfev += previous.nfev
-            best.excluded = {**previous.excluded, **best.excluded}
-            best.messages = [m for m in previous.messages if "model evaluations" not in m] + best.messages
         best.seconds = time.perf_counter() - t_start
         if len(candidates) > 1:
             best.messages.append(f"best of {len(candidates)} fits from the basins of a grid search over alpha "
@@ -443,11 +565,8 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
         if key in cache and (cache[key][1] is not None or not jacobian):
             return cache[key]
         v = params(u)
-        if full is not None:
-            p, jac = full.evaluate(v["K"], v["gamma0"], v["R0"], jacobian=jacobian)
-        else:
-            p, jac = predict_simple(method, model, law_parameters, v["K"], v["gamma0"], v["R0"], rn, data.kind,
-                                    data.control), None
+        p, jac = predict_simple(method, model, law_parameters, v["K"], v["gamma0"], v["R0"], rn, data.kind,
+                                data.control), None
         cache.clear()
         cache[key] = (p, jac)
         return p, jac
@@ -459,27 +578,41 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
             return np.full(len(data), 1e6 * max(1.0, float(np.max(data.pressure * weights))))
         return (p - data.pressure) * weights
 
-    def jacobian(u):
-        _, jac = evaluate(u, True)
-        cols = [FIT_PARAMETERS.index(n) for n in names]
-        values = params(u)
-        return jac[:, cols] * np.array([values[n] for n in names])[None, :] * weights[:, None]
-
-    u0 = np.log([start[n] for n in names])
     if full is not None:
-        def both(u):
-            p, _ = evaluate(u, True)
-            return (p - data.pressure) * weights, jacobian(u)
+        # the unknowns of the full fit are the parameters in units of their start (linear, not logarithmic:
+        # along the valley of the RSS gamma0 + K/3 is nearly constant, a straight line in K and gamma0 but a
+        # strongly curved one in their logarithms, on which Gauss-Newton crawls)
+        unit = np.array([start[n] for n in names], dtype=float)
 
-        x, nfev, stop = _gauss_newton(both, u0, tol=tol, max_nfev=max_nfev)
+        def linear(u):
+            values = dict(fixed)
+            values.update({n: float(x) for n, x in zip(names, u * unit)})
+            return values
+
+        def residual_full(u):
+            v = linear(u)
+            if min(v.values()) <= 0 or v["R0"] <= rn:
+                raise ValueError("outside the range of the parameters")
+            p, _ = full.evaluate(v["K"], v["gamma0"], v["R0"], jacobian=False)
+            return (p - data.pressure) * weights
+
+        def jacobian_full(u):
+            v = linear(u)
+            jac = full.jacobian(v["K"], v["gamma0"], v["R0"])
+            return jac[:, [FIT_PARAMETERS.index(n) for n in names]] * unit[None, :] * weights[:, None]
+
+        x, nfev, stop = _gauss_newton(residual_full, jacobian_full, np.ones(len(names)), tol=tol, max_nfev=max_nfev)
         success = not stop
+        values = linear(x)
+        predicted, _ = full.evaluate(values["K"], values["gamma0"], values["R0"], jacobian=False)  # reused if last
+        jac = full.jacobian(values["K"], values["gamma0"], values["R0"])
     else:
+        u0 = np.log([start[n] for n in names])
         result = least_squares(residual, u0, jac="3-point", method="lm", ftol=tol, xtol=tol, gtol=tol, max_nfev=400)
         x, nfev, success, stop = result.x, int(result.nfev), bool(result.success), str(result.message)
-    values = params(x)
-    predicted, jac = (evaluate(x, True) if full is not None
-                      else (predict_simple(method, model, law_parameters, values["K"], values["gamma0"], values["R0"], rn,
-                                           data.kind, data.control), None))
+        values = params(x)
+        predicted, jac = (predict_simple(method, model, law_parameters, values["K"], values["gamma0"], values["R0"], rn,
+                                         data.kind, data.control), None)
     if jac is None:  # the simple models: the Jacobian in the parameters by central differences
         jac = np.zeros((len(data), 3))
         for k, name in enumerate(FIT_PARAMETERS):
@@ -494,7 +627,11 @@ def fit(data: PressureData, rn: float, model: str = "neo-hooke", method: str = "
     r = (predicted - data.pressure) * weights
     dof = len(data) - len(names)
     s2 = float(r @ r) / dof
+    scaled = J * np.array([values[n] for n in names])[None, :]  # relative changes of the parameters
+    singular = np.linalg.svd(scaled, compute_uv=False) if scaled.size else np.ones(1)
     try:
+        if not singular[-1] > 1e-9 * singular[0]:  # a combination at the rounding level of the solves: none
+            raise np.linalg.LinAlgError("singular")
         covariance = s2 * np.linalg.inv(J.T @ J)
     except np.linalg.LinAlgError:
         covariance = np.full((len(names), len(names)), np.nan)
@@ -551,6 +688,68 @@ def profile_interval(result: FitResult, parameter: str = "K", level: float = 4.0
         lo, hi = sorted((best, far))
         ends.append(brentq(statistic, lo, hi, xtol=1e-6 * best, maxiter=max_iter))
     return float(ends[0]), float(ends[1])
+
+
+def profile_intervals(result: FitResult, parameters: Optional[Sequence[str]] = None) -> Dict[str, tuple]:
+    """Profile-likelihood 2-sigma intervals of the fitted parameters, stored in ``result.intervals``.
+
+    One :func:`profile_interval` per parameter (each a few refits of the others: for the full
+    model about 3 s a parameter on the 50 points of the example with gamma0 fixed).  A side where the profile does not reach the
+    level is reported as nan.  Returns {parameter: (low, high, 'profile')}.
+    """
+    out = {}
+    for name in parameters or result.fitted:
+        try:
+            low, high = profile_interval(result, name)
+        except (ValueError, RuntimeError, DataError) as exc:
+            result.messages.append(f"no profile-likelihood interval of {name}: {exc}")
+            low = high = math.nan
+        out[name] = (low, high, "profile")
+    result.intervals.update(out)
+    return out
+
+
+def bootstrap(result: FitResult, replicates: int = 100, seed: Optional[int] = 0) -> Dict[str, np.ndarray]:
+    """Parametric bootstrap: percentile 2-sigma intervals and standard deviations of every parameter.
+
+    ``replicates`` synthetic data sets are the fitted pressures plus Gaussian noise of the fit's
+    residual scale (s / w_i at point i, s^2 = RSS/(n - p), w_i the weights), each refitted by
+    the same model from the fitted values; the 2.275 % and 97.725 % quantiles of each
+    parameter (the fitted ones and the derived G h0, V0, alpha, rho) are stored in
+    ``result.intervals`` as (low, high, 'bootstrap N').  A replicate whose fit fails is dropped
+    (counted in a message).  Cost: ``replicates`` fits from a converged start (for the full
+    model ~0.5-1 s each on 50 points; the closed forms take milliseconds).  Returns
+    {parameter: the replicate values}.
+    """
+    rng = np.random.default_rng(seed)
+    dof = max(result.n - result.k, 1)
+    scale = math.sqrt(result.rss / dof) / result.weights
+    fixed = {n: result.values[n] for n in FIT_PARAMETERS if n not in result.fitted}
+    samples: Dict[str, list] = {}
+    failed = 0
+    for _ in range(replicates):
+        noisy = PressureData(result.predicted + rng.normal(0.0, 1.0, result.n) * scale, result.data.control,
+                             result.data.kind, result.data.pressure_err, result.data.order, result.data.rows,
+                             f"bootstrap replicate of {result.data.source}")
+        try:
+            again = fit(noisy, result.rn, result.model, result.method, law_parameters=result.law_parameters,
+                        exclude_below_critical=False, start=dict(result.values), K=fixed.get("K"),
+                        gamma0=fixed.get("gamma0"), r0=fixed.get("R0"))
+        except Exception:  # a replicate without a fit
+            failed += 1
+            continue
+        for name, value, *_ in again.table():
+            samples.setdefault(name, []).append(value)
+    out = {name: np.asarray(v) for name, v in samples.items()}
+    fitted_or_derived = {name for name, _, se, *_ in result.table() if np.isfinite(se) and se > 0}
+    for name in fitted_or_derived & set(out):
+        if out[name].size >= 2:
+            low, high = np.quantile(out[name], [0.02275, 0.97725])
+            result.intervals[name] = (float(low), float(high), f"bootstrap {out[name].size}")
+    result.messages.append(f"parametric bootstrap: {replicates - failed} of {replicates} replicates refitted"
+                           + (f" ({failed} failed)" if failed else ""))
+    result.bootstrap_samples = out
+    return out
 
 
 def compare_laws(data: PressureData, rn: float, models: Optional[Sequence[str]] = None, method: str = "full",

@@ -79,9 +79,9 @@ def sector_area_stretch(kind: str, control, r0: float, rn: float):
     return np.pi * (h ** 2 + rho ** 2) / reference_area(rho)
 
 
-def predict_simple(method: str, model: str, law_parameters, K: float, gamma0: float, r0: float, rn: float, kind: str,
+def predict_simple(method: str, model: str, law_parameters, K: float, gamma0: float, r0, rn: float, kind: str,
                    control) -> np.ndarray:
-    """DeltaP in Pa of the sphere or sector model (vectorised over the points)."""
+    """DeltaP in Pa of the sphere or sector model (vectorised over the points; R0 may be an array broadcast with them)."""
     from shells import analytic
 
     law = make_law(model, K / gamma0, law_parameters)
@@ -117,6 +117,7 @@ class FullModel:
         # per point: (alpha, rho, target) of the last state and dw/d(alpha, rho, target) there
         self._tangents: List[Optional[tuple]] = [None] * self.control.size
         self.solves = 0
+        self._last: Optional[tuple] = None  # ((K, gamma0, R0), solutions) of the last evaluation
         self.area_stretch = np.full(self.control.size, np.nan)
         self.volume_stretch = np.full(self.control.size, np.nan)
 
@@ -143,12 +144,16 @@ class FullModel:
         start = int(np.argmin(np.abs(np.log(targets[order]))))
         visit = list(order[start:]) + list(order[:start][::-1])
         out: list = [None] * len(targets)
-        previous = None
+        previous = before = None
         for rank, i in enumerate(visit):
             if rank == len(order) - start:  # turning back to the deflation side: restart from the first point
-                previous = out[visit[0]]
+                previous, before = out[visit[0]], None
+            secant = None  # on a first pass: the line through the last two solutions, extended to this control
+            if previous is not None and before is not None and previous.target != before.target:
+                secant = previous.w + (previous.w - before.w) * ((float(targets[i]) - previous.target)
+                                                                 / (previous.target - before.target))
             candidates = [w for w in (self._predicted(i, K / gamma0, self.rn / r0, float(targets[i])), self._states[i],
-                                      None if previous is None else previous.w) if w is not None]
+                                      secant, None if previous is None else previous.w) if w is not None]
             sol = None
             for w0 in candidates:
                 trial = solve_discretised(disc, self.control_name, float(targets[i]), w0)
@@ -167,9 +172,11 @@ class FullModel:
                     continue
             self._states[i] = sol.w
             out[i] = sol
-            previous = sol
+            previous, before = sol, previous
             self.area_stretch[i] = sol.area_stretch
             self.volume_stretch[i] = sol.volume_stretch
+        if all(s is not None for s in out):  # kept for evaluate / jacobian at the same parameters
+            self._last = ((float(K), float(gamma0), float(r0)), out)
         return out
 
     def _predicted(self, i: int, alpha: float, rho: float, target: float) -> Optional[np.ndarray]:
@@ -181,28 +188,56 @@ class FullModel:
         return w + da * (alpha - a0) + dr * (rho - r0) + dt * (target - t0)
 
     def evaluate(self, K: float, gamma0: float, r0: float, jacobian: bool = True):
-        """(DeltaP [Pa], dDeltaP/d(K, gamma0, R0) [Pa/(N/m), Pa/(N/m), Pa/m]) at every point."""
-        from continuation.collocation import factorize_jacobian
-        from shells.solve import _parameter_sensitivity
+        """(DeltaP [Pa], dDeltaP/d(K, gamma0, R0) [Pa/(N/m), Pa/(N/m), Pa/m]) at every point.
 
-        sols = [s for s in self.solutions(K, gamma0, r0) if s is not None]  # raises if a point has no equilibrium
+        The solutions (and the Jacobian, once computed) of the last parameters are kept: an
+        evaluation without ``jacobian`` followed by :meth:`jacobian` at the same parameters (an
+        accepted trial step) costs the solves once.
+        """
+        key = (float(K), float(gamma0), float(r0))
+        if self._last is not None and self._last[0] == key:  # the parameters of the last evaluation: its solutions
+            sols = self._last[1]
+        else:
+            sols = self.solutions(K, gamma0, r0)  # raises if a point has no equilibrium
+        p_hat = np.array([s.pressure for s in sols])
+        if not jacobian:
+            return pressure_scale(gamma0, r0) * p_hat, None
+        return pressure_scale(gamma0, r0) * p_hat, self.jacobian(K, gamma0, r0)
+
+    def jacobian(self, K: float, gamma0: float, r0: float) -> np.ndarray:
+        """dDeltaP/d(K, gamma0, R0) at every point (solving first unless the last evaluation was at these parameters)."""
+        from continuation.collocation import factorize_jacobian
+
+        key = (float(K), float(gamma0), float(r0))
+        if self._last is None or self._last[0] != key:
+            self.evaluate(K, gamma0, r0, jacobian=False)
+        assert self._last is not None
+        if len(self._last) > 2:
+            return self._last[2]
+        sols = self._last[1]
         scale = pressure_scale(gamma0, r0)
         alpha, rho = K / gamma0, self.rn / r0
         p_hat = np.array([s.pressure for s in sols])
-        if not jacobian:
-            return scale * p_hat, None
         dt_dr0 = control_radius_derivative(self.kind, self.control, r0, self.rn)
         jac = np.empty((len(sols), 3))
+        names = ("alpha", "capillary_ratio", "target")
         for i, s in enumerate(sols):
+            # the implicit-function theorem on F(w, theta) = 0 for the pressure alone (a global unknown):
+            # J dw = -dF/dtheta_k (what shells.Solution.parameter_sensitivity does for every observable)
             disc = s.discretised
+            bvp = disc.bvp
             _, J = disc.evaluate(s.w, s.theta)
-            directions: dict = {}
-            sens = _parameter_sensitivity(disc, s.w, s.theta, factorize_jacobian(J, disc.linear_solver),
-                                          ("alpha", "capillary_ratio", "target"), directions)
-            self._tangents[i] = ((alpha, rho, float(s.target)), s.w,
-                                 tuple(directions[k] for k in ("alpha", "capillary_ratio", "target")))
-            pa, pr, pt = (sens[k]["pressure"] for k in ("alpha", "capillary_ratio", "target"))
+            lu = factorize_jacobian(J, disc.linear_solver)
+            if isinstance(lu, Exception):
+                raise lu
+            slices = bvp.parameters.slices
+            dF = bvp.parameter_jacobian(s.w, s.theta)[:, [slices[n].start for n in names]].full()
+            directions = tuple(lu.solve(-dF[:, k]) for k in range(3))
+            self._tangents[i] = ((alpha, rho, float(s.target)), s.w, directions)
+            position = bvp.layout.global_position("pressure")
+            pa, pr, pt = (float(d[position]) for d in directions)
             jac[i, 0] = scale * pa / gamma0
             jac[i, 1] = 2.0 / r0 * p_hat[i] - scale * pa * alpha / gamma0
             jac[i, 2] = -scale / r0 * p_hat[i] + scale * (pr * (-rho / r0) + pt * dt_dr0[i])
-        return scale * p_hat, jac
+        self._last = (key, sols, jac)
+        return jac
