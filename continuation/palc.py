@@ -408,7 +408,7 @@ class _Tracer:
                             rejections += 1
                             self.statistics["rejected_special"] = self.statistics.get("rejected_special", 0) + 1
                             self.statistics["retries"] += 1
-                            if rejections > MAX_REJECTIONS or hooks_adapt_missing(self.hooks):
+                            if rejections > MAX_REJECTIONS or self.hooks.adapt is None:
                                 raise _Stop(StopReason.CALLBACK, f"special point rejected {rejections} times in a row "
                                                                  f"at p={state.p:.10g}: {rejection}")
                             state = self.adapt(state)
@@ -453,10 +453,6 @@ class _Tracer:
         for _ in self.iterate(u0, p0, direction):
             pass
         return self.branch
-
-
-def hooks_adapt_missing(hooks: Hooks) -> bool:
-    return hooks.adapt is None
 
 
 def _checked_start(problem: Problem, u0: ArrayLike, p0: float, options: ContinuationOptions,

@@ -363,30 +363,31 @@ class _MeshController:
         refined = errors.get("refined_outputs")
         return refined is not None and abs(refined["min_tension"]) <= self.ONSET_TOL * abs(apex_stress)
 
-    def _confirm_onset(self, point) -> None:
+    def _confirm_onset(self, point) -> dict:
         """Reject a compression onset that the refined mesh does not confirm (the engine then refines and retries).
 
         Near the critical stretch of a stiff skin (neo-Hooke alpha = 1e3) the smallest tension
         on a coarse mesh can cross zero where the resolved solution is in tension throughout.
+        Returns the point's error estimates (:func:`shells.solve.estimate_errors_at`).
         """
         disc = self.problems.discretised(self.problems.nodes(point.theta))
         errors = estimate_errors_at(disc, point.u, point.p)
         refined = errors.get("refined_outputs")
         if refined is None or len(disc.nodes) - 1 >= self.settings.max_intervals:
-            return
+            return errors
         apex = abs(float(refined["apex_stress"]))
         if refined["min_tension"] > self.ONSET_CONFIRM * apex:
             self._refine_next = True
             raise RejectSpecialPoint(
                 f"compression onset at lambda_A = {point.p:.10g} not confirmed: the smallest tension is "
                 f"{refined['min_tension']:.3e} (apex {apex:.3e}) on the mesh with every interval halved")
+        return errors
 
     def polish_special(self, point) -> None:
         """Engine hook: bring a special point whose error estimate exceeds tol within it (see :meth:`polish`)."""
         settings = self.settings
         if point.is_special(SpecialKind.EVENT, "compression_onset"):
-            self._confirm_onset(point)  # may raise RejectSpecialPoint
-            errors = estimate_errors_at(self.problems.discretised(self.problems.nodes(point.theta)), point.u, point.p)
+            errors = self._confirm_onset(point)  # may raise RejectSpecialPoint
             if not self._onset_resolved(errors, errors["outputs"]["apex_stress"] if errors.get("outputs") else 1.0):
                 self.polish(point, "compression_onset", point.p)
                 return
