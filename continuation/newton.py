@@ -71,10 +71,12 @@ class NewtonResult:
     factorization_row: Optional[FloatArray] = None
 
 
-def _at_rounding_floor(residual_norm: float, step_norm: float, tol: float, step_tol: float) -> bool:
-    """The last update is negligible (1e-2 step_tol) while |F| sits within 1e3 tol: an
+def _at_rounding_floor(residual_norm: float, step_norm: float, tol: float, step_tol: float,
+                       stalled: bool = False) -> bool:
+    """|F| sits within 1e3 tol and the last update is negligible (1e-2 step_tol), or a Newton
+    step with a fresh factorisation no longer shrank (``stalled``, within step_tol): an
     ill-conditioned system at the rounding floor of its residual; more iterations cannot help."""
-    return step_norm <= 1e-2 * step_tol and residual_norm <= 1e3 * tol
+    return residual_norm <= 1e3 * tol and (step_norm <= 1e-2 * step_tol or (stalled and step_norm <= step_tol))
 
 
 def _max_norm(vector: FloatArray) -> float:
@@ -171,7 +173,7 @@ def bordered_newton(problem: Problem, u0: ArrayLike, p0: float, theta: FloatArra
     p = float(p0)
     linearization = problem.linearize(u, p, theta)
     step_norm = np.inf
-    refactorise = True
+    refactorise, stalled = True, False
     value = np.nan
     lu: Optional[EngineFactorization] = None
     lu_row: Optional[FloatArray] = None
@@ -189,14 +191,15 @@ def bordered_newton(problem: Problem, u0: ArrayLike, p0: float, theta: FloatArra
             return NewtonResult(False, u, p, iteration, residual_norm, step_norm, linearization, False,
                                 f"non-finite constraint after {iteration} iterations", value)
         if iteration > 0 and step_norm <= step_tol and abs(value) <= max(tol, 1e3 * tol * (residual_norm > tol)) and (
-                residual_norm <= tol or _at_rounding_floor(residual_norm, step_norm, tol, step_tol)):
+                residual_norm <= tol or _at_rounding_floor(residual_norm, step_norm, tol, step_tol, stalled)):
             return NewtonResult(True, u, p, iteration, residual_norm, step_norm, linearization,
                                 message=f"converged in {iteration} iterations", constraint_value=value,
                                 factorization=lu, factorization_row=lu_row)
         if iteration == max_iter:
             break
         try:
-            if lu is None or not chord or refactorise:
+            fresh = lu is None or not chord or refactorise
+            if lu is None or fresh:
                 lu = problem.factorize(linearization.jacobian_values, linearization.parameter_derivative,
                                        gradient[:n], gradient[n], permc_spec)
                 lu_row = gradient
@@ -214,6 +217,8 @@ def bordered_newton(problem: Problem, u0: ArrayLike, p0: float, theta: FloatArra
         # keep the factorisation while the updates contract by 4 (the first update has no
         # history: reuse once); refactorise as soon as the chord iteration slows down
         refactorise = bool(np.isfinite(previous_step) and step_norm > 0.25 * previous_step)
+        # a Newton step with a fresh factorisation that does not shrink: rounding noise
+        stalled = bool(fresh and refactorise)
         linearization = problem.linearize(u, p, theta)
     return NewtonResult(False, u, p, max_iter, linearization.residual_norm, step_norm, linearization,
                         message=(f"no convergence in {max_iter} iterations (last |F|_max="

@@ -877,3 +877,15 @@ def test_callable_arclength_weights_follow_the_problem_through_an_adaptation():
     with pytest.raises(ValueError, match="positive"):
         continuation(bratu_problem(31), np.zeros(31), 0.0,
                      bratu_options(max_steps=5, u_weights=lambda problem: -np.ones(problem.n)))
+
+
+def test_the_rounding_floor_rule_of_the_corrector():
+    """At |F| within 1e3 tol: a negligible update, or a fresh Newton step that stopped shrinking."""
+    from continuation.newton import _at_rounding_floor
+
+    tol = step_tol = 1e-9
+    assert _at_rounding_floor(1e-8, 1e-12, tol, step_tol)  # negligible update
+    assert not _at_rounding_floor(1e-8, 2e-11, tol, step_tol)  # an update of noise size alone is not enough
+    assert _at_rounding_floor(1e-8, 2e-11, tol, step_tol, stalled=True)  # ... unless a fresh step stalled there
+    assert not _at_rounding_floor(1e-8, 1e-8, tol, step_tol, stalled=True)  # not while the update exceeds step_tol
+    assert not _at_rounding_floor(1e-5, 1e-12, tol, step_tol, stalled=True)  # never far above tol

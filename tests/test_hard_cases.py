@@ -221,3 +221,20 @@ def test_refined_problem_carried_along_the_branch():
             assert 0.1 * true <= estimate <= 10.0 * true, (pt.p, estimate, true)
             checked += 1
     assert checked >= 5
+
+
+@pytest.mark.slow
+def test_a_stiff_deflation_reaches_its_end_at_the_rounding_floor():
+    """Compressible neo-Hooke alpha = 1e3, rho = 0.5: within 1e-9 of the critical stretch the
+    tensions are ~1e-6 and the shape equations divide by them, so the residual has a rounding
+    floor of ~1.5e-8 (above the corrector's tol 1e-9) while Newton's updates are noise of
+    ~2e-11.  The corrector used to reject every step there (step_too_small); a Newton step with a
+    fresh factorisation that no longer shrinks is now recognised as the rounding floor.
+    """
+    law = shells.CompressibleNeoHooke(alpha=1e3)
+    tr = shells.trace(shells.Scene(law, 0.5), stretch_max=1.2)
+    ds = tr.dataset
+    assert ds.attrs["deflation_stop_reason"] == "event" and ds.special.values[0] == "pressure_stop"
+    assert float(ds.curve_error.max()) <= 1e-8 and float(ds.min_tension.min()) > 0
+    limit = shells.critical_state(law, 0.5).area_stretch
+    assert abs(ds.attrs["critical_area_stretch"] - limit) <= ds.attrs["critical_area_stretch_error"] + 1e-9
