@@ -159,6 +159,36 @@ class DroploonProblems:
         #: the declared shape model (names and descriptions of the observables)
         self.model = shape_model(scene.model)
 
+    #: the tension-like unknowns (sigma_s, the uniform tension) and the pressure are weighted down in
+    #: the arclength by s^2, s = max(1, |dDeltaP_hat/dlambda_A| at the reference / STRESS_RATIO):
+    #: they grow like alpha, and for a stiff skin they would set every step (Hooke alpha = 1e3
+    #: took 3000 steps of Delta lambda_A ~ 7e-4 to reach lambda_A = 3).  Below the ratio (alpha
+    #: <~ 30) the metric is the engine's default (the baseline branches are unchanged).
+    STRESS_RATIO = 30.0
+    STRESS_UNKNOWNS = ("sigma_s", "tension", "pressure")
+
+    def arclength_weights(self, start: Discretised, u0: np.ndarray):
+        """The engine's ``u_weights`` for this scene: None (the default 1/n) or a callable of the problem."""
+        slope = abs(float(area_stretch_derivative(start, u0, 1.0)[start.bvp.layout.global_position("pressure")]))
+        scale = max(1.0, slope / self.STRESS_RATIO) if np.isfinite(slope) else 1.0
+        if scale == 1.0:
+            return None
+        model, law, base = self.model, self.scene.model, self.base
+        states = [i for i, name in enumerate(model.states) if name in self.STRESS_UNKNOWNS]
+        globals_ = [i for i, name in enumerate(model.globals) if name in self.STRESS_UNKNOWNS]
+
+        def weights(problem) -> np.ndarray:
+            one = compiled_bvp(law, 1, base.degree, base.scheme).layout
+            intervals = (problem.n - one.n_x - one.n_g) // one.block
+            lay = compiled_bvp(law, intervals, base.degree, base.scheme).layout
+            z, y = np.ones((intervals, lay.n_x, lay.degree + 1)), np.ones((intervals, lay.n_y, lay.degree))
+            end, g = np.ones(lay.n_x), np.ones(lay.n_g)
+            z[:, states, :] = end[states] = scale
+            g[globals_] = scale
+            return 1.0 / (problem.n * lay.pack(z, y, end, g) ** 2)
+
+        return weights
+
     def discretised(self, nodes) -> Discretised:
         nodes = np.asarray(nodes, dtype=float)
         return Discretised(self.scene, self.base.with_mesh(nodes), nodes)
@@ -522,9 +552,10 @@ def stop_events(model, direction: int) -> frozenset:
     return STOP_EVENTS[direction] & frozenset(branch_events(model, 1.0))
 
 
-def _options(settings: BranchSettings, direction: int, flat: float, model) -> ContinuationOptions:
+def _options(settings: BranchSettings, direction: int, flat: float, model, u_weights=None) -> ContinuationOptions:
     targets = tuple(v for v in settings.stretch_values if (v - 1.0) * direction > 0)
     common: Dict[str, Any] = dict(
+        u_weights=u_weights,
         ds=settings.ds,
         ds_max=settings.ds_max,
         ds_min=1e-10,
@@ -618,6 +649,7 @@ def _trace(scene: Scene, settings: BranchSettings, discretisation, progress) -> 
     problems = DroploonProblems(scene, base, settings.pressure_stop)
     start = Discretised(scene, base)
     u0 = start.guess(1.0)
+    weights = problems.arclength_weights(start, u0)
     flat = scene.reference.flat_area_stretch
     branches = {}
     bar = _progress_bar(progress, settings)
@@ -625,7 +657,7 @@ def _trace(scene: Scene, settings: BranchSettings, discretisation, progress) -> 
         if direction < 0 and not settings.deflate:
             continue
         controller = _MeshController(problems, settings, bar.update if bar else None)
-        options = _options(settings, direction, flat, scene.model)
+        options = _options(settings, direction, flat, scene.model, weights)
         branches[name] = continuation(
             problems.problem(len(start.nodes) - 1), u0, 1.0, options, theta=problems.theta(start), direction=direction,
             point_callback=controller.point_callback, adapt=controller.adapt, needs_adaptation=controller.needs_adaptation,
@@ -656,7 +688,9 @@ def continue_to(scene: Scene, control: str, target: float, discretisation: Discr
     settings = BranchSettings(stretch_max=stretch_max, tol=tol)
     problems = DroploonProblems(scene, base, settings.pressure_stop)
     start = Discretised(scene, base)
-    options = _options(settings, direction, scene.reference.flat_area_stretch, scene.model)
+    u0 = start.guess(1.0)
+    options = _options(settings, direction, scene.reference.flat_area_stretch, scene.model,
+                       problems.arclength_weights(start, u0))
     if control == "area_stretch":
         options = options.replace(p_targets=(float(target),), monitor_targets={}, stop_at_targets=True)
     elif control == "volume_stretch":
@@ -667,7 +701,7 @@ def continue_to(scene: Scene, control: str, target: float, discretisation: Discr
     controller = _MeshController(problems, settings)
     with _single_blas_thread():
         branch = continuation(
-            problems.problem(len(start.nodes) - 1), start.guess(1.0), 1.0, options, theta=problems.theta(start),
+            problems.problem(len(start.nodes) - 1), u0, 1.0, options, theta=problems.theta(start),
             direction=direction, point_callback=controller.point_callback, adapt=controller.adapt,
             needs_adaptation=controller.needs_adaptation, polish=controller.polish_special)
     kind, name = (SpecialKind.TARGET, "p") if control == "area_stretch" else (SpecialKind.TARGET, "volume_stretch")

@@ -82,7 +82,7 @@ def test_the_rim_is_part_of_the_smallest_tension():
 
 
 @pytest.mark.slow
-def test_a_compression_onset_the_refined_mesh_does_not_confirm_is_rejected():
+def test_a_compression_onset_the_refined_mesh_does_not_confirm_is_rejected(monkeypatch):
     """Neo-Hooke alpha = 1e3, rho = 0.5 stays in tension down to DeltaP_hat -> 0.
 
     On a 16-interval mesh one deflation step near the critical stretch crossed min tension = 0
@@ -90,13 +90,22 @@ def test_a_compression_onset_the_refined_mesh_does_not_confirm_is_rejected():
     halved has min tension 0.025 (0.88 of the apex tension): the branch used to end there as
     "compression" with no critical stretch.  The onset is now rejected, the mesh refined, the
     step retried, and the branch reaches DeltaP_hat = 1e-6 at the critical stretch of the
-    independent limit problem.
+    independent limit problem.  (The spurious crossing happens with the engine's default
+    arclength metric; the stress-scaled one of stiff scenes takes other steps, so the default is
+    forced here to exercise the rejection, and the scaled one is checked after.)
     """
+    from shells.branch import DroploonProblems
+
     law = shells.NeoHooke(alpha=1e3)
-    tr = shells.trace(shells.Scene(law, 0.5), stretch_max=1.2)
+    with monkeypatch.context() as patch:
+        patch.setattr(DroploonProblems, "STRESS_RATIO", np.inf)  # the default metric (weights 1/n)
+        tr = shells.trace(shells.Scene(law, 0.5), stretch_max=1.2)
     ds = tr.dataset
     assert tr.deflation.statistics.get("rejected_special", 0) >= 1
     assert ds.attrs["deflation_stop_reason"] == "event" and ds.special.values[0] == "pressure_stop"
     assert float(ds.min_tension.min()) > 0
     limit = shells.critical_state(law, 0.5).area_stretch
     assert abs(ds.attrs["critical_area_stretch"] - limit) <= ds.attrs["critical_area_stretch_error"] + 1e-9
+    scaled = shells.trace(shells.Scene(law, 0.5), stretch_max=1.2).dataset
+    assert scaled.special.values[0] == "pressure_stop"
+    assert abs(scaled.attrs["critical_area_stretch"] - limit) <= scaled.attrs["critical_area_stretch_error"] + 1e-9

@@ -238,3 +238,23 @@ def test_a_stiff_deflation_reaches_its_end_at_the_rounding_floor():
     assert float(ds.curve_error.max()) <= 1e-8 and float(ds.min_tension.min()) > 0
     limit = shells.critical_state(law, 0.5).area_stretch
     assert abs(ds.attrs["critical_area_stretch"] - limit) <= ds.attrs["critical_area_stretch_error"] + 1e-9
+
+
+@pytest.mark.slow
+def test_a_stiff_hookean_skin_is_traced_to_both_ends():
+    """Hooke alpha = 1e3: the tensions and the pressure grow like alpha; with the engine's default
+    arclength weights they set every step (3000 steps reached lambda_A = 3.06).  The scene's stress
+    scale weights them down (shells.branch.DroploonProblems.arclength_weights): inflation to 4 and
+    deflation to DeltaP_hat = 1e-6 in a few hundred points, within tolerance."""
+    law = shells.Hooke(alpha=1e3)
+    tr = shells.trace(shells.Scene(law, 0.5))
+    ds = tr.dataset
+    assert tr.inflation.stop_reason == "parameter_bound" and abs(float(ds.area_stretch.max()) - 4.0) < 1e-12
+    assert ds.special.values[0] == "pressure_stop" and ds.sizes["point"] < 400
+    assert float(ds.curve_error.max()) <= 1e-8 and float(ds.min_tension.min()) > 0
+    from test_trace import _no_jumps
+
+    _, ratios, _ = _no_jumps(tr)
+    assert np.all(ratios < 2.0), ratios.max()
+    limit = shells.critical_state(law, 0.5).area_stretch
+    assert abs(ds.attrs["critical_area_stretch"] - limit) <= ds.attrs["critical_area_stretch_error"] + 1e-9

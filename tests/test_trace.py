@@ -81,10 +81,18 @@ def test_gibbs_branch_is_the_exact_spherical_sector(rho):
 def _no_jumps(trace):
     """Consecutive points are close in the solution norm: as far apart as the continuation step.
 
-    The distance is the engine's arclength norm sqrt(mean(du^2) + dlambda_A^2) between
-    consecutive accepted points on the same mesh; a jump to another branch would move the
-    solution much farther than the step that produced the point.
+    The distance is the engine's arclength norm sqrt(sum(w du^2) + dlambda_A^2) between
+    consecutive accepted points on the same mesh (w: the weights of the trace, 1/n unless the
+    scene's stress scale weights the tensions down, shells.branch.DroploonProblems); a jump to
+    another branch would move the solution much farther than the step that produced the point.
     """
+    from shells.branch import DroploonProblems
+    from shells.collocation import Discretised
+    from shells.solve import DEFAULT_DISCRETISATION
+
+    start = Discretised(trace.scene, DEFAULT_DISCRETISATION)
+    problems = DroploonProblems(trace.scene, DEFAULT_DISCRETISATION, trace.settings.pressure_stop)
+    weights = problems.arclength_weights(start, start.guess(1.0))
     ratios = []
     for branch in (trace.inflation, trace.deflation):
         if branch is None:
@@ -93,7 +101,8 @@ def _no_jumps(trace):
         for a, b in zip(pts[:-1], pts[1:]):
             if len(a.u) != len(b.u) or not np.array_equal(a.theta, b.theta) or b.step_size <= 0:
                 continue  # the mesh changed between the points (adaptation)
-            dist = np.sqrt(np.mean((b.u - a.u) ** 2) + (b.p - a.p) ** 2)
+            w = weights(branch.problems[b.problem_index]) if weights is not None else 1.0 / len(b.u)
+            dist = np.sqrt(np.sum(w * (b.u - a.u) ** 2) + (b.p - a.p) ** 2)
             ratios.append(dist / b.step_size)
     ratios = np.array(ratios)
     return bool(np.all(ratios < 2.0)), ratios, None
