@@ -67,7 +67,10 @@ def law_branch(name, alpha, rho, stretch_max=4.0):
     bad_errors = int(np.count_nonzero(~np.isfinite(ds.error_estimate.values)))
     wrong = min_tension < -1e-6 or float(ds.curve_error.max()) > 1e-6
     ends = f"inflation {tr.inflation.stop_reason}, deflation {tr.deflation.stop_reason}"
-    physical = tr.deflation.stop_reason in ("event", "compression") and tr.inflation.stop_reason in ("parameter_bound", "event", "compression")
+    # the flat disc is the physical end of a deflation without a critical stretch (as in tests/test_hard_cases.py)
+    flat = str(tr.deflation.stop_reason) == "parameter_bound" and tr.deflation.points[-1].p <= 1.001 * tr.scene.reference.flat_area_stretch
+    physical = (tr.deflation.stop_reason in ("event", "compression") or flat) and \
+        tr.inflation.stop_reason in ("parameter_bound", "event", "compression")
     status = "WRONG" if wrong else ("converged" if physical and not bad_errors else f"stopped: {ends}")
     crit = ds.attrs.get("critical_area_stretch", np.nan)
     return status, (f"{ends}; {ds.sizes['point']} pts {time.perf_counter() - started:.1f}s, min tension {min_tension:.1e}, "

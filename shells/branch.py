@@ -403,8 +403,12 @@ class _MeshController:
         disc = self.problems.discretised(self.problems.nodes(point.theta))
         errors = estimate_errors_at(disc, point.u, point.p)
         refined = errors.get("refined_outputs")
-        if refined is None or len(disc.nodes) - 1 >= self.settings.max_intervals:
-            return errors
+        if len(disc.nodes) - 1 >= self.settings.max_intervals:
+            return errors  # nothing finer to try: kept as located
+        if refined is None:  # the refined problem was not solved: unconfirmed, refine and retry
+            self._refine_next = True
+            raise RejectSpecialPoint(f"compression onset at lambda_A = {point.p:.10g} could not be confirmed: "
+                                     f"the problem with every interval halved was not solved there")
         apex = abs(float(refined["apex_stress"]))
         if refined["min_tension"] > self.ONSET_CONFIRM * apex:
             self._refine_next = True

@@ -109,3 +109,18 @@ def test_a_compression_onset_the_refined_mesh_does_not_confirm_is_rejected(monke
     scaled = shells.trace(shells.Scene(law, 0.5), stretch_max=1.2).dataset
     assert scaled.special.values[0] == "pressure_stop"
     assert abs(scaled.attrs["critical_area_stretch"] - limit) <= scaled.attrs["critical_area_stretch_error"] + 1e-9
+
+
+def test_an_onset_that_cannot_be_confirmed_is_rejected():
+    """Neo-Hooke alpha = 1e-2, rho = 0.5 near its tension-free end: the smallest tension (~0.4
+    DeltaP_hat) crossed zero on 16 intervals at DeltaP_hat = 1.6e-6, where the refined problem
+    could not be solved to confirm it; the branch ended there as "compression" with no critical
+    stretch.  An unconfirmable onset is now rejected like an unconfirmed one: the branch reaches
+    DeltaP_hat = 1e-6 and the critical stretch of the independent limit problem."""
+    law = shells.NeoHooke(alpha=1e-2)
+    tr = shells.trace(shells.Scene(law, 0.5))
+    ds = tr.dataset
+    assert tr.deflation.statistics.get("rejected_special", 0) >= 1
+    assert ds.special.values[0] == "pressure_stop" and not tr.warnings()
+    limit = shells.critical_state(law, 0.5).area_stretch
+    assert abs(ds.attrs["critical_area_stretch"] - limit) <= ds.attrs["critical_area_stretch_error"] + 1e-9
