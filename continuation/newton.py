@@ -199,7 +199,7 @@ def bordered_newton(problem: Problem, u0: ArrayLike, p0: float, theta: FloatArra
             break
         try:
             fresh = lu is None or not chord or refactorise
-            if lu is None or fresh:
+            if fresh or lu is None:  # (the second test only narrows the type for mypy)
                 lu = problem.factorize(linearization.jacobian_values, linearization.parameter_derivative,
                                        gradient[:n], gradient[n], permc_spec)
                 lu_row = gradient

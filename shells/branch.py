@@ -176,9 +176,9 @@ class DroploonProblems:
         model, law, base = self.model, self.scene.model, self.base
         states = [i for i, name in enumerate(model.states) if name in self.STRESS_UNKNOWNS]
         globals_ = [i for i, name in enumerate(model.globals) if name in self.STRESS_UNKNOWNS]
+        one = compiled_bvp(law, 1, base.degree, base.scheme).layout  # the per-interval block sizes
 
         def weights(problem) -> np.ndarray:
-            one = compiled_bvp(law, 1, base.degree, base.scheme).layout
             intervals = (problem.n - one.n_x - one.n_g) // one.block
             lay = compiled_bvp(law, intervals, base.degree, base.scheme).layout
             z, y = np.ones((intervals, lay.n_x, lay.degree + 1)), np.ones((intervals, lay.n_y, lay.degree))
