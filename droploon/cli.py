@@ -180,6 +180,7 @@ def cmd_trace(args) -> int:
         tol=args.tol,
         discretisation=shells.Discretisation(args.intervals, args.degree),
         progress=not args.quiet,
+        parallel=not args.serial,
     )
     print(result.summary())
     print(f"total time {time.perf_counter() - started:.2f} s")
@@ -475,6 +476,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--out", type=_output_path, default="branch.nc", help="output netCDF file (default: branch.nc)")
     t.add_argument("--plot", type=_output_path, help="write a plot of DeltaP_hat(lambda_A) to this PNG file")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
+    t.add_argument("--serial", action="store_true",
+                   help="trace both branches in this process (default: the deflation in a forked process "
+                        "beside the inflation, where two CPUs are available; the same numbers)")
     add_law_arguments(t)
     t.set_defaults(func=cmd_trace)
 

@@ -42,6 +42,7 @@ from continuation import (
 )
 from continuation.collocation import prolongate
 from continuation.collocation.problem import CollocationFunctions
+from continuation.forked import ForkedRun, can_fork
 
 from .collocation import adapted_nodes, compiled_bvp
 from .measures import recorded_measures
@@ -188,6 +189,11 @@ class DroploonProblems:
             return 1.0 / (problem.n * lay.pack(z, y, end, g) ** 2)
 
         return weights
+
+    def intervals_of(self, problem: Problem) -> int:
+        """The number of intervals of one of :meth:`problem`'s problems (from its size)."""
+        one = compiled_bvp(self.scene.model, 1, self.base.degree, self.base.scheme).layout
+        return (problem.n - one.n_x - one.n_g) // one.block
 
     def discretised(self, nodes) -> Discretised:
         nodes = np.asarray(nodes, dtype=float)
@@ -597,6 +603,7 @@ def trace(
     tol: float = 1e-8,
     discretisation: Discretisation = None,
     progress: bool = False,
+    parallel: bool = False,
     **settings,
 ) -> Trace:
     """Trace the pressure-deformation branch of a droploon through its reference state.
@@ -619,6 +626,13 @@ def trace(
         Starting discretisation (default :data:`shells.DEFAULT_DISCRETISATION`).
     progress : bool
         Show a progress bar (tqdm) over lambda_A.
+    parallel : bool
+        Trace the deflation in a forked process while this one traces the inflation (the two
+        branches are independent; the results are the same bit for bit).  Used where the
+        platform forks (Linux), two CPUs are available and this process may have children
+        (not a daemonic pool worker); otherwise, or if the child fails, both run here.  Off by
+        default: a library call should not fork behind its caller's back (``droploon trace``
+        switches it on).
     **settings
         Further :class:`BranchSettings` fields (ds, ds_max, adapt_every, max_intervals, ...).
 
@@ -632,7 +646,7 @@ def trace(
         pressure_stop=pressure_stop, tol=tol, **settings,
     )
     with _single_blas_thread():
-        return _trace(scene, checked, discretisation, progress)
+        return _trace(scene, checked, discretisation, progress, parallel)
 
 
 def _single_blas_thread():
@@ -647,7 +661,7 @@ def _single_blas_thread():
     return threadpool_limits(limits=1, user_api="blas")
 
 
-def _trace(scene: Scene, settings: BranchSettings, discretisation, progress) -> Trace:
+def _trace(scene: Scene, settings: BranchSettings, discretisation, progress, parallel: bool = False) -> Trace:
     started = time.perf_counter()
     base = discretisation or DEFAULT_DISCRETISATION
     problems = DroploonProblems(scene, base, settings.pressure_stop)
@@ -655,18 +669,41 @@ def _trace(scene: Scene, settings: BranchSettings, discretisation, progress) -> 
     u0 = start.guess(1.0)
     weights = problems.arclength_weights(start, u0)
     flat = scene.reference.flat_area_stretch
-    branches = {}
-    bar = _progress_bar(progress, settings)
-    for direction, name in ((+1, "inflation"), (-1, "deflation")):
-        if direction < 0 and not settings.deflate:
-            continue
-        controller = _MeshController(problems, settings, bar.update if bar else None)
+
+    def run(direction: int, report=None):
+        controller = _MeshController(problems, settings, report)
         options = _options(settings, direction, flat, scene.model, weights)
-        branches[name] = continuation(
+        return continuation(
             problems.problem(len(start.nodes) - 1), u0, 1.0, options, theta=problems.theta(start), direction=direction,
             point_callback=controller.point_callback, adapt=controller.adapt, needs_adaptation=controller.needs_adaptation,
             polish=controller.polish_special,
         )
+
+    # the deflation in a forked child, forked before the progress bar exists (tqdm's monitor thread)
+    child = None
+    if parallel and settings.deflate and can_fork():
+        child = ForkedRun(lambda report: run(-1, report), problems.intervals_of, problems.problem, progress=bool(progress))
+    bar = _progress_bar(progress, settings)
+    report = bar.update if bar else None
+    branches = {}
+    if child is not None:
+        try:
+            def report_both(p: float) -> None:  # this branch's progress, then the child's
+                assert report is not None and child is not None
+                report(p)
+                child.poll(report)
+
+            branches["inflation"] = run(+1, report_both if report else None)
+        except BaseException:
+            child.cancel()
+            raise
+        deflation = child.result(report)
+        # if the child failed (or its result could not be read), the deflation is traced here
+        branches["deflation"] = deflation if deflation is not None else run(-1, report)
+    else:
+        branches["inflation"] = run(+1, report)
+        if settings.deflate:
+            branches["deflation"] = run(-1, report)
     if bar:
         bar.close()
     from .branch_data import branch_dataset

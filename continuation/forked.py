@@ -1,0 +1,131 @@
+"""Run one continuation in a forked child process while the caller runs another (issue 8).
+
+A trace through a reference state is two independent branches (e.g. inflation and deflation).
+On a machine with two free cores the second can run in a child forked from this process: the
+child inherits everything already built (compiled functions, caches), so it starts at once,
+and it returns its :class:`~continuation.results.Branch` through a pipe.  The numbers are those
+of the same run in this process, bit for bit (the same code on the same inputs).
+
+Only where it is safe and useful (:func:`can_fork`): the platform forks (Linux), two CPUs are
+available to this process, and this process may have children (a daemonic pool worker may
+not).  Fork before starting threads (e.g. a progress bar's monitor thread).
+
+The child's :attr:`Branch.problems` (compiled functions, not picklable) travel as keys
+(``to_key(problem)``) and are rebuilt in the parent (``from_key(key)``).  Whatever goes wrong
+in the child (an exception, a crash, an unreadable result) makes :meth:`ForkedRun.result`
+return None with a warning, and the caller runs the branch itself.
+"""
+from __future__ import annotations
+
+import multiprocessing
+import os
+import sys
+import traceback
+import warnings
+from typing import Any, Callable, Optional, Tuple
+
+from .results import Branch
+
+__all__ = ["ForkedRun", "can_fork"]
+
+#: the function run in the child: it receives a progress callback (or None) and returns a Branch
+BranchRun = Callable[[Optional[Callable[[float], None]]], Branch]
+
+
+def can_fork() -> bool:
+    """True where a forked child can run a branch beside this process (Linux, >= 2 CPUs, not a daemon)."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # pragma: no cover - Linux always has it
+        cpus = os.cpu_count() or 1
+    return cpus >= 2 and not multiprocessing.current_process().daemon
+
+
+class ForkedRun:
+    """One branch traced in a forked child (see the module docstring).
+
+    Parameters
+    ----------
+    run : callable
+        ``run(report) -> Branch``, called in the child; ``report(p)`` (None unless ``progress``)
+        sends the parameter of every recorded point to the parent.
+    to_key, from_key : callable
+        Turn a problem of the branch into a picklable key and back (in the parent).
+    progress : bool
+        Send progress messages (drained by :meth:`poll` and :meth:`result`).
+    """
+
+    def __init__(self, run: BranchRun, to_key: Callable[[Any], Any], from_key: Callable[[Any], Any],
+                 progress: bool = False) -> None:
+        self._from_key = from_key
+        self._early: Optional[Tuple[str, Any]] = None
+        context = multiprocessing.get_context("fork")
+        self._receive, send = context.Pipe(duplex=False)
+        self._process = context.Process(target=_child, args=(send, run, to_key, progress), daemon=True)
+        self._process.start()
+        send.close()  # the child holds the sending end: EOF once it is gone
+
+    def poll(self, report: Optional[Callable[[float], None]] = None) -> None:
+        """Pass on the child's progress messages that have arrived (never blocks)."""
+        try:
+            while self._receive.poll():
+                kind, payload = self._receive.recv()
+                if kind != "progress":  # the result came early: keep it for result()
+                    self._early = (kind, payload)
+                    return
+                if report is not None:
+                    report(payload)
+        except (EOFError, OSError):
+            return
+
+    def result(self, report: Optional[Callable[[float], None]] = None) -> Optional[Branch]:
+        """Wait for the child's branch; None (with a warning) if the child failed."""
+        message = self._early
+        try:
+            while message is None:
+                kind, payload = self._receive.recv()
+                if kind == "progress":
+                    if report is not None:
+                        report(payload)
+                    continue
+                message = (kind, payload)
+        except (EOFError, OSError) as error:
+            message = ("error", f"the child process ended without a result ({error!r}, exit code "
+                                f"{self._process.exitcode})")
+        finally:
+            self._receive.close()
+            self._process.join(timeout=5.0)
+            if self._process.is_alive():  # pragma: no cover - a child that sent its result exits
+                self._process.terminate()
+        kind, payload = message
+        if kind != "done" or not isinstance(payload, Branch):
+            warnings.warn(f"the branch traced in a forked process failed; tracing it here instead: {payload}",
+                          RuntimeWarning, stacklevel=2)
+            return None
+        branch = payload
+        branch.problems = [self._from_key(key) for key in branch.problems]
+        return branch
+
+    def cancel(self) -> None:
+        """Stop the child (the caller failed or was interrupted)."""
+        if self._process.is_alive():
+            self._process.terminate()
+        self._process.join(timeout=5.0)
+        self._receive.close()
+
+
+def _child(send: Any, run: BranchRun, to_key: Callable[[Any], Any], progress: bool) -> None:
+    try:
+        report = (lambda p: send.send(("progress", float(p)))) if progress else None
+        branch = run(report)
+        branch.problems = [to_key(problem) for problem in branch.problems]
+        send.send(("done", branch))
+    except BaseException:  # noqa: BLE001 - everything goes back to the parent, which runs the branch itself
+        try:
+            send.send(("error", traceback.format_exc(limit=8)))
+        except Exception:  # pragma: no cover - the parent is gone
+            pass
+    finally:
+        send.close()
