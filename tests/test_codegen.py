@@ -202,11 +202,13 @@ def test_a_failing_compiler_falls_back(cache, monkeypatch):
 def test_the_switch(monkeypatch, tmp_path):
     monkeypatch.setenv("DROPLOON_CACHE_DIR", str(tmp_path / "cache"))
     f = toy()
-    for off in ("0", "off", ""):
+    for off in ("0", "off", "false"):
         monkeypatch.setenv("DROPLOON_CODEGEN", off)
         assert codegen.mode() == "0" and compiled_functions([f])[0] is f
+    monkeypatch.setenv("DROPLOON_CODEGEN", "")
+    assert codegen.mode() == codegen.DEFAULT == "auto"
     monkeypatch.delenv("DROPLOON_CODEGEN")
-    assert codegen.mode() == codegen.DEFAULT
+    assert codegen.mode() == "auto"
     monkeypatch.setenv("DROPLOON_CODEGEN", "sometimes")
     with pytest.warns(CodegenWarning, match="not one of"):
         assert codegen.mode() == "0"
@@ -273,3 +275,73 @@ def test_no_compiler_gives_the_casadi_kernels(cache, monkeypatch):
     assert candidate.generated == ()
     assert candidate.interval is candidate.sx["interval"]
     _compare_evaluators(reference, candidate, point)
+
+
+def _wait_for(path: Path, timeout: float = 120.0) -> bool:
+    """Wait for a background build: its library and checksum in place and its lock gone."""
+    deadline = time.monotonic() + timeout
+    lock = codegen._lock_path(path)
+    while time.monotonic() < deadline:
+        if path.exists() and Path(str(path) + ".sha256").exists() and not lock.exists():
+            return True
+        time.sleep(0.05)
+    return False
+
+
+@needs_compiler
+def test_auto_builds_in_the_background_and_the_next_process_loads_it(tmp_path, monkeypatch):
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("DROPLOON_CACHE_DIR", str(cache))
+    monkeypatch.setenv("DROPLOON_CODEGEN", "auto")
+    codegen.clear_memory_cache()
+    f = toy(5.0)
+    started = time.perf_counter()
+    (g,) = compiled_functions([f])
+    assert g is f, "auto compiles for the next run: this one goes on with the CasADi function"
+    assert time.perf_counter() - started < 2.0  # it did not wait for the compiler
+    path = library_path(f)
+    (again,) = compiled_functions([f])  # a second request while it builds starts no second build
+    assert again is f
+    assert _wait_for(path), f"no library from the background build: {sorted(p.name for p in cache.iterdir())}"
+    assert intact(path)
+    assert sorted(p.name for p in cache.iterdir()) == [path.name, path.name + ".sha256"]  # no temporaries left
+    codegen.clear_memory_cache()  # as a new process: found in the cache, validated, used
+    (h,) = compiled_functions([f])
+    assert h is not f and "external" in h.class_name().lower()
+    assert_same(f, h)
+
+
+@needs_compiler
+def test_a_background_build_holds_a_lock_and_a_stale_lock_is_taken_over(tmp_path, monkeypatch):
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("DROPLOON_CACHE_DIR", str(cache))
+    monkeypatch.setenv("DROPLOON_CODEGEN", "auto")
+    codegen.clear_memory_cache()
+    f = toy(6.0)
+    path = library_path(f)
+    cache.mkdir()
+    lock = codegen._lock_path(path)
+    lock.touch()  # another process is building it: no second build
+    compiled_functions([f])
+    time.sleep(1.0)
+    assert not path.exists() and lock.exists()
+    old = time.time() - 2 * codegen._STALE_LOCK  # a lock left by a build that died long ago
+    os.utime(lock, (old, old))
+    compiled_functions([f])
+    assert _wait_for(path) and intact(path)
+
+
+def test_a_failing_background_compiler_leaves_nothing_behind(tmp_path, monkeypatch):
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("DROPLOON_CACHE_DIR", str(cache))
+    monkeypatch.setenv("DROPLOON_CODEGEN", "auto")
+    false = subprocess.run(["sh", "-c", "command -v false"], capture_output=True, text=True).stdout.strip()
+    monkeypatch.setattr(codegen, "find_compiler", lambda: false)
+    codegen.clear_memory_cache()
+    f = toy(7.0)
+    assert compiled_functions([f])[0] is f
+    lock = codegen._lock_path(library_path(f))
+    deadline = time.monotonic() + 60
+    while (lock.exists() or any(cache.iterdir())) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert sorted(p.name for p in cache.iterdir()) == []  # no library, no temporaries, no lock

@@ -8,9 +8,13 @@ fused multiply-add changes a rounding).
 
 The switch is the environment variable ``DROPLOON_CODEGEN``:
 
-* ``0`` (the default): the SX functions (CasADi's virtual machine);
-* ``1``: generated C where a compiler is found (a warning when it cannot be used);
-* ``auto``: the same as ``1``, silently.
+* ``auto`` (the default): generated C where it is already cached; where it is not and a
+  compiler is found, it is compiled in a detached background process at low priority (for the
+  next run: this one goes on with the SX functions and is not slowed down by the compiler);
+  silent;
+* ``1``: generated C where a compiler is found, compiled now if it is not cached (a warning
+  when it cannot be used);
+* ``0``: the SX functions (CasADi's virtual machine).
 
 The cache directory is ``$DROPLOON_CACHE_DIR``, else ``$XDG_CACHE_HOME/droploon``, else
 ``~/.cache/droploon``.  One shared library per function, named ``<function>-<key>.so`` with
@@ -32,7 +36,11 @@ Safety:
   fails either check is deleted and rebuilt, with a :class:`CodegenWarning`; if the rebuilt one
   fails too, the SX function is used;
 * an unwritable cache directory, a failing compiler or any other error falls back to the SX
-  function; nothing raises.
+  function; nothing raises;
+* a background build holds ``<library>.building`` (created exclusively; one older than
+  :data:`_STALE_LOCK` seconds is taken over), so concurrent processes start one build per
+  library; it writes and renames exactly as above, and its result is checked like any cached
+  file when a later process loads it.
 """
 from __future__ import annotations
 
@@ -58,13 +66,15 @@ logger = logging.getLogger("continuation.codegen")
 SWITCH = "DROPLOON_CODEGEN"
 CACHE_VARIABLE = "DROPLOON_CACHE_DIR"
 #: the default of the switch (chosen by measurement: docs/performance.md, "Generated C kernels")
-DEFAULT = "0"
+DEFAULT = "auto"
 #: compiler flags (part of the cache key): -O1 is the measured optimum of compile time against
 #: speed; no -march=native (a cache may be shared by machines), no contraction into FMAs
 FLAGS: Tuple[str, ...] = ("-O1", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math")
 #: relative agreement required between a loaded library and its SX function
 TOLERANCE = 1e-12
 _COMPILE_TIMEOUT = 300.0
+#: a background build's lock older than this (seconds) is taken to be left by a dead build
+_STALE_LOCK = 600.0
 
 
 class CodegenWarning(UserWarning):
@@ -303,6 +313,124 @@ class _Build:
                 pass
 
 
+#: niceness of the background build (it must not slow down the run that started it).  It stays in
+#: this session: with the kernel's autogroup scheduling a new session would be a new group, and
+#: the niceness would then not lower its share against this process
+_BACKGROUND_NICE = 19
+#: the background build (stdlib only, run with ``python -I -S``: it must not depend on how this
+#: process found the package, and starts fast): argv = compiler, the number of flags, the flags,
+#: then (C file, library path, lock file) per library.  Each is compiled into a temporary file,
+#: its checksum written, both moved into place as _Build does; its C file and lock are removed.
+_BACKGROUND = """
+import hashlib, os, subprocess, sys, tempfile
+try:
+    os.nice(%d)
+except OSError:
+    pass
+compiler, count = sys.argv[1], int(sys.argv[2])
+flags, jobs = sys.argv[3:3 + count], sys.argv[3 + count:]
+for c_file, target, lock in zip(jobs[0::3], jobs[1::3], jobs[2::3]):
+    try:
+        directory = os.path.dirname(target)
+        fd, library = tempfile.mkstemp(dir=directory, prefix=".bg.", suffix=".tmp.so")
+        os.close(fd)
+        try:
+            done = subprocess.run([compiler, *flags, c_file, "-o", library], stdin=subprocess.DEVNULL,
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=%r)
+            if done.returncode == 0:
+                with open(library, "rb") as handle:
+                    digest = hashlib.sha256(handle.read()).hexdigest()
+                fd, checksum = tempfile.mkstemp(dir=directory, prefix=".bg.", suffix=".tmp.sha256")
+                with os.fdopen(fd, "w") as handle:
+                    handle.write(digest + "\\n")
+                os.chmod(library, 0o755)
+                os.chmod(checksum, 0o644)
+                os.replace(library, target)
+                os.replace(checksum, target + ".sha256")
+        finally:
+            for leftover in (library, c_file):
+                try:
+                    os.unlink(leftover)
+                except OSError:
+                    pass
+    except Exception:
+        pass
+    finally:
+        try:
+            os.unlink(lock)
+        except OSError:
+            pass
+""" % (_BACKGROUND_NICE, _COMPILE_TIMEOUT)
+
+
+def _lock_path(path: Path) -> Path:
+    return path.with_name(path.name + ".building")
+
+
+def _take_lock(lock: Path) -> bool:
+    """Create ``lock`` exclusively (taking over a stale one); False if another build holds it."""
+    import time
+
+    for _ in range(2):
+        try:
+            os.close(os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644))
+            return True
+        except FileExistsError:
+            try:
+                if time.time() - lock.stat().st_mtime <= _STALE_LOCK:
+                    return False
+                lock.unlink()  # left by a build that died: take it over
+            except OSError:
+                return False
+    return False
+
+
+def _start_background_builds(compiler: str, jobs: Sequence[Tuple[str, Path]]) -> Dict[Path, str]:
+    """Start one detached, lowest-priority process building the (source, path) jobs in turn.
+
+    Returns why a job was not started, by path (a job another process is building is skipped).
+    """
+    import subprocess
+    import sys
+    import tempfile
+
+    skipped: Dict[Path, str] = {}
+    arguments: List[str] = []
+    locks: List[Path] = []
+    try:
+        for source, path in jobs:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            lock = _lock_path(path)
+            if not _take_lock(lock):
+                skipped[path] = "another process is compiling it"
+                continue
+            locks.append(lock)
+            fd, c_file = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp.c")
+            with os.fdopen(fd, "w") as handle:
+                handle.write(source)
+            arguments += [c_file, str(path), str(lock)]
+        if arguments:
+            # its own process group (an interrupt of this command does not reach it), same session
+            group = {"process_group": 0} if sys.version_info >= (3, 11) else {}
+            subprocess.Popen([sys.executable, "-I", "-S", "-c", _BACKGROUND, compiler, str(len(FLAGS)), *FLAGS,
+                              *arguments], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL, close_fds=True, **group)  # type: ignore[call-overload]
+    except OSError as error:
+        for lock in locks:
+            _remove_quietly(lock)
+        for c_file in arguments[0::3]:
+            _remove_quietly(Path(c_file))
+        return {path: f"cannot compile into {path.parent} ({error})" for _, path in jobs}
+    return skipped
+
+
+def _remove_quietly(path: Path) -> None:
+    try:
+        path.unlink()
+    except OSError:
+        pass
+
+
 #: validated external functions loaded by this process, by library path
 _LOADED: Dict[str, ca.Function] = {}
 
@@ -322,6 +450,7 @@ def compiled_functions(functions: Sequence[ca.Function], *, enabled: Optional[bo
     loud = setting == "1" or enabled is True
     if not (setting != "0" if enabled is None else enabled) or not functions:
         return list(functions)
+    wait = setting == "1" or enabled is True  # auto: missing libraries are built in the background
 
     def tell(message: str) -> None:
         if loud:
@@ -330,13 +459,13 @@ def compiled_functions(functions: Sequence[ca.Function], *, enabled: Optional[bo
             logger.info(message)
 
     try:
-        return _compiled(functions, tell)
+        return _compiled(functions, tell, wait)
     except Exception as error:  # never required: any failure leaves the CasADi functions in use
         tell(f"generated C failed ({type(error).__name__}: {error}); the CasADi functions are used")
         return list(functions)
 
 
-def _compiled(functions: Sequence[ca.Function], tell: Callable[[str], None]) -> List[ca.Function]:
+def _compiled(functions: Sequence[ca.Function], tell: Callable[[str], None], wait: bool = True) -> List[ca.Function]:
     result = list(functions)
     compiler = find_compiler()
     if compiler is None:
@@ -359,6 +488,12 @@ def _compiled(functions: Sequence[ca.Function], tell: Callable[[str], None]) -> 
             _remove(path)
         pending.append(i)
     if not pending:
+        return result
+    if not wait:
+        skipped = _start_background_builds(compiler, [(sources[i], paths[i]) for i in pending])
+        for i in pending:
+            tell(f"generated C for {functions[i].name()}: {skipped.get(paths[i], 'compiling in the background')} "
+                 f"into {paths[i]}; the CasADi function is used in this process")
         return result
     builds: List[Tuple[int, _Build]] = []
     try:
