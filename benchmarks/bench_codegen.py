@@ -72,7 +72,7 @@ def builds(cache: str) -> list:
 
 def evaluations() -> list:
     import shells
-    from continuation.collocation.kernel import Kernel, _Buffers
+    from continuation.collocation.kernel import Kernel, Buffers
     from shells.model import shape_model
 
     os.environ["DROPLOON_CODEGEN"] = "1"
@@ -84,7 +84,7 @@ def evaluations() -> list:
         for N in (16, 36, 54):
             row = {"kernel": name, "N": N}
             for label, f in (("sx", k.sx[name]), ("c", getattr(k, name))):
-                b = _Buffers(f.map("m", "serial", N, extra, []))
+                b = Buffers(f.map("m", "serial", N, extra, []))
                 rng = np.random.default_rng(0)
                 for a in b.inputs:
                     a[:] = rng.uniform(0.1, 0.2, a.size)

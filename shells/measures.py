@@ -41,6 +41,8 @@ import numpy as np
 
 from analysis.anisotropy import MEASURES, MISFIT_WINDOW, anisotropy_parameter, exponential_misfit, zone_parameter
 from continuation.collocation import evaluate_algebraic, evaluate_states, factorize_jacobian
+from continuation.collocation.codegen import compiled_functions
+from continuation.collocation.kernel import Buffers
 
 from .geometry import reference_shape
 
@@ -54,7 +56,7 @@ _LIMIT_STEP = 1e-5
 _LIMIT_BELOW = 1e-11
 
 _FUNCTIONS: Dict[type, ca.Function] = {}
-_MAPS: Dict[Tuple[type, int], ca.Function] = {}
+_MAPS: Dict[Tuple[type, int], Buffers] = {}
 
 
 #: Newton steps unrolled in one call of the law function (from a guess within ~1e-2 they converge)
@@ -95,12 +97,17 @@ def _build(law) -> ca.Function:
                        [ca.vertcat(zk, residual, ls / lp - 1.0, a_rate, ls_rate, lp_rate)])
 
 
-def _mapped(law, n: int) -> ca.Function:
+def _mapped(law, n: int) -> Buffers:
+    """The law function mapped over n points (the law parameters shared), with preallocated buffers.
+
+    Generated C where available (:func:`continuation.collocation.codegen.compiled_functions`, the
+    same values bit for bit); buffers shared by every call for this law type and n (one thread).
+    """
     key = (type(law), n)
     if key not in _MAPS:
         if type(law) not in _FUNCTIONS:
-            _FUNCTIONS[type(law)] = _build(law)
-        _MAPS[key] = _FUNCTIONS[type(law)].map(n)
+            _FUNCTIONS[type(law)] = compiled_functions([_build(law)])[0]
+        _MAPS[key] = Buffers(_FUNCTIONS[type(law)].map("rim_anisotropy_map", "serial", n, [6], []))
     return _MAPS[key]
 
 
@@ -129,12 +136,17 @@ def rim_anisotropy(law, sigma_s, lambda_phi, psi, r, s0, guess=None, *, max_call
     z = np.asarray(lambda_phi if guess is None else guess, dtype=float).reshape(-1, n)
     if z.shape[0] == 1 and law.n_aux:
         z = np.vstack([z, np.asarray(law.aux_values(z[0], rows[1][0]), dtype=float).reshape(law.n_aux, n)])
-    params = law.parameter_vector().reshape(-1, 1)
     function = _mapped(law, n)
+    inputs = function.inputs  # column-major: (1 + n_aux, n) is (n, 1 + n_aux) row-major
+    for buffer, row in zip(inputs[1:6], rows):
+        buffer[:] = row[0]
+    inputs[6][:] = law.parameter_vector()
     m = z.shape[0]
     for _ in range(max_calls):
-        values = function(z, *rows, params).full()
-        z, residual = values[:m], values[m:2 * m]
+        inputs[0][:] = z.T.ravel()
+        function()
+        values = function.outputs[0].reshape(n, -1).T
+        z, residual = values[:m].copy(), values[m:2 * m]
         converged = (np.abs(residual) <= 1e-12 * np.maximum(1.0, np.abs(rows[0]))).all(axis=0) & np.isfinite(z[0])
         if converged.all():
             break

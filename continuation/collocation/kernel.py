@@ -39,10 +39,10 @@ if TYPE_CHECKING:
 else:
     sps = lazy_module("scipy.sparse")
 
-__all__ = ["Kernel", "kernel", "BlockEvaluator"]
+__all__ = ["Kernel", "kernel", "BlockEvaluator", "Buffers"]
 
 
-class _Buffers:
+class Buffers:
     """Zero-copy evaluation of a CasADi Function: inputs and outputs are preallocated arrays.
 
     Dense matrices are stored column-major by CasADi: ``inputs[i]`` / ``outputs[i]`` are flat
@@ -179,11 +179,11 @@ class BlockEvaluator:
         self.kernel = k = kern
         self.N = N = int(intervals)
         # the globals and parameters are shared by all intervals (not repeated)
-        self.mapped = _Buffers(k.interval.map("mapped_interval", "serial", N, [4, 5], []))
-        self.ends = _Buffers(k.ends)
+        self.mapped = Buffers(k.interval.map("mapped_interval", "serial", N, [4, 5], []))
+        self.ends = Buffers(k.ends)
         # residual-only evaluation (chord iterations, checks, outputs): no Jacobian work
-        self.mapped_values = _Buffers(k.interval_values.map("mapped_values", "serial", N, [4, 5], []))
-        self.ends_values = _Buffers(k.ends_values)
+        self.mapped_values = Buffers(k.interval_values.map("mapped_values", "serial", N, [4, 5], []))
+        self.ends_values = Buffers(k.ends_values)
         n_x, B, n_g = k.n_x, k.B, k.n_g
         self.n = n = N * B + n_x + n_g
         self.top = k.n_left

@@ -24,7 +24,7 @@ import numpy as np
 
 from .._typing import FloatArray
 from .compiled import ParameterLayout
-from .kernel import BlockEvaluator, Kernel, _Buffers
+from .kernel import BlockEvaluator, Kernel, Buffers
 
 if TYPE_CHECKING:
     import scipy.sparse as sps
@@ -104,8 +104,8 @@ class CollocationFunctions:
                                     + [index(o) for o, _ in (events or {}).values()], dtype=int)
         self._scalar_offsets = np.array([0.0] * len(monitors) + [float(c) for _, c in (events or {}).values()])
         self._monitor_obs = {name: observables.index(o) for name, o in monitors.items()}
-        self.hvp = _Buffers(k.interval_hvp.map("mapped_hvp", "serial", N, [4, 5, 7], []))
-        self.ends_hvp = _Buffers(k.ends_hvp)
+        self.hvp = Buffers(k.interval_hvp.map("mapped_hvp", "serial", N, [4, 5, 7], []))
+        self.ends_hvp = Buffers(k.ends_hvp)
         self._last: Optional[_Point] = None
 
     # ------------------------------------------------------------------ evaluation
