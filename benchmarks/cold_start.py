@@ -4,9 +4,10 @@ Run:  python benchmarks/cold_start.py [--repeats 5]      (~30 s)
 
 Two measurements, each in fresh processes:
 
-* the wall time of the command itself (``subprocess``, no profiler), median of the repeats, and
-  of ``python -c "import shells"``;
-* a breakdown from a profiled run (cProfile inside the fresh process: it slows Python-heavy
+* the wall time of the command itself (``subprocess``, no profiler), median of the repeats, as
+  it runs by default (the deflation in a forked process beside the inflation) and with
+  ``--serial``, and of ``python -c "import shells"``;
+* a breakdown from a profiled run with ``--serial`` (so that one profile sees all the work) (cProfile inside the fresh process: it slows Python-heavy
   parts by ~1.3-1.5x, so the shares matter, not the sums): start-up imports (before the
   command runs), kernel builds (CasADi functions per law type and degree), the continuation
   steps, the per-point error estimates, measures and profiles, the table/summary and the
@@ -51,7 +52,7 @@ t_import = time.perf_counter() - t0
 profile = cProfile.Profile()
 profile.enable()
 try:
-    cli.main(["trace", "--quiet", "--out", sys.argv[1]])
+    cli.main(["trace", "--quiet", "--serial", "--out", sys.argv[1]])  # serial: the profile sees all the work
 except SystemExit:
     pass
 profile.disable()
@@ -82,19 +83,21 @@ def main() -> None:
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "branch.nc")
-        trace, imports = [], []
+        trace, serial, imports = [], [], []
         for _ in range(args.repeats):  # interleaved
             trace += _wall(["droploon", "trace", "--quiet", "--out", out], 1)
+            serial += _wall(["droploon", "trace", "--quiet", "--serial", "--out", out], 1)
             imports += _wall([sys.executable, "-c", "import shells"], 1)
         report = os.path.join(tmp, "profile.json")
         subprocess.run([sys.executable, "-c", PROFILED, out, report], check=True, stdout=subprocess.DEVNULL)
         data = json.load(open(report))
     functions = data["functions"]
     lines = [f"`droploon trace --quiet --out x.nc` wall time: median {statistics.median(trace):.2f} s "
-             f"(min {min(trace):.2f}, n = {len(trace)}); `python -c \"import shells\"`: median "
+             f"(min {min(trace):.2f}, n = {len(trace)}); with `--serial` {statistics.median(serial):.2f} s "
+             f"(min {min(serial):.2f}); `python -c \"import shells\"`: median "
              f"{statistics.median(imports):.3f} s (min {min(imports):.3f}); {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
              f"load {os.getloadavg()[0]:.1f}", "",
-             f"Profiled run (cProfile, in-process total {data['total']:.2f} s):", "",
+             f"Profiled run (`--serial`, cProfile, in-process total {data['total']:.2f} s):", "",
              "| phase | s |", "|---|---|",
              f"| start-up imports (before the command runs, unprofiled) | {data['startup_imports']:.2f} |",
              f"| lazy imports met during the run (scipy, netCDF4, ...) | {data['lazy_imports']:.2f} |"]
