@@ -72,7 +72,7 @@ def builds(cache: str) -> list:
 
 def evaluations() -> list:
     import shells
-    from continuation.collocation.kernel import Kernel, Buffers
+    from continuation.collocation.kernel import Buffers, Kernel
     from shells.model import shape_model
 
     os.environ["DROPLOON_CODEGEN"] = "1"

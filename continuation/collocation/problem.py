@@ -24,7 +24,7 @@ import numpy as np
 
 from .._typing import FloatArray
 from .compiled import ParameterLayout
-from .kernel import BlockEvaluator, Kernel, Buffers
+from .kernel import BlockEvaluator, Buffers, Kernel
 
 if TYPE_CHECKING:
     import scipy.sparse as sps
