@@ -80,9 +80,22 @@ class ForkedRun:
         except (EOFError, OSError):
             return
 
-    def result(self, report: Optional[Callable[[float], None]] = None) -> Optional[Branch]:
-        """Wait for the child's branch; None (with a warning) if the child failed."""
+    def result(self, report: Optional[Callable[[float], None]] = None,
+               idle: Optional[Callable[[], None]] = None) -> Optional[Branch]:
+        """Wait for the child's branch; None (with a warning) if the child failed.
+
+        ``idle()``, if given, is called once before waiting (work this process would do after
+        the child's result, e.g. importing what writes it; its exceptions are ignored).
+        """
         message = self._early
+        if message is None and idle is not None:
+            self.poll(report)
+            message = self._early
+            if message is None:
+                try:
+                    idle()
+                except Exception:  # noqa: BLE001 - an optional head start, never a failure
+                    pass
         try:
             while message is None:
                 kind, payload = self._receive.recv()

@@ -697,7 +697,7 @@ def _trace(scene: Scene, settings: BranchSettings, discretisation, progress, par
         except BaseException:
             child.cancel()
             raise
-        deflation = child.result(report)
+        deflation = child.result(report, idle=_prefetch_writers)
         # if the child failed (or its result could not be read), the deflation is traced here
         branches["deflation"] = deflation if deflation is not None else run(-1, report)
     else:
@@ -751,6 +751,11 @@ def continue_to(scene: Scene, control: str, target: float, discretisation: Discr
         return None, f"the branch from the reference state ended first: {branch.stop_reason} ({branch.stop_message})"
     point = hits[0]
     return problems.discretised(point.arrays["mesh"]), point.u
+
+
+def _prefetch_writers() -> None:
+    """What writes a trace (netCDF4, 0.05 s to import): imported while this process waits for its child."""
+    import netCDF4  # noqa: F401
 
 
 def _progress_bar(progress, settings):

@@ -78,3 +78,20 @@ def test_a_failed_child_leaves_the_deflation_to_this_process(serial_trace, monke
         again = shells.trace(scene, stretch_max=2.0, pressure_stop=1e-4, parallel=True)
     assert _same(again.dataset.pressure.values, serial.dataset.pressure.values)
     assert again.deflation.stop_reason == serial.deflation.stop_reason
+
+
+def test_idle_work_runs_while_waiting_and_cannot_break_the_result():
+    def run(report):
+        return _branch_with_problems([1])
+
+    calls = []
+    child = forked.ForkedRun(run, to_key=int, from_key=int)
+    assert child.result(idle=lambda: calls.append("idle")).problems == [1]
+    assert calls in ([], ["idle"])  # not called if the result was already there
+
+    def failing_idle():
+        raise ImportError("no writer here")
+
+    child = forked.ForkedRun(lambda report: (__import__("time").sleep(0.2), _branch_with_problems([2]))[1],
+                             to_key=int, from_key=int)
+    assert child.result(idle=failing_idle).problems == [2]
