@@ -142,3 +142,6 @@ def _child(send: Any, run: BranchRun, to_key: Callable[[Any], Any], progress: bo
             pass
     finally:
         send.close()
+        # the parent has the result: end now (no interpreter teardown, no atexit handlers of the
+        # parent's registered before the fork)
+        os._exit(0)

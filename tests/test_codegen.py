@@ -14,6 +14,7 @@ import subprocess
 import sys
 import textwrap
 import time
+import warnings
 from pathlib import Path
 
 import casadi as ca
@@ -345,3 +346,34 @@ def test_a_failing_background_compiler_leaves_nothing_behind(tmp_path, monkeypat
     while (lock.exists() or any(cache.iterdir())) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert sorted(p.name for p in cache.iterdir()) == []  # no library, no temporaries, no lock
+
+
+@needs_compiler
+def test_a_build_in_progress_elsewhere_is_waited_for_not_taken_for_damage(cache, tmp_path, monkeypatch):
+    import threading
+
+    f = toy(8.0)
+    monkeypatch.setenv("DROPLOON_CACHE_DIR", str(tmp_path / "elsewhere"))
+    compiled_functions([f])  # the other process's build, done in another directory
+    built = library_path(f)
+    monkeypatch.setenv("DROPLOON_CACHE_DIR", str(cache))
+    codegen.clear_memory_cache()
+    path = library_path(f)
+    cache.mkdir()
+    lock = codegen._lock_path(path)
+    lock.touch()  # the other process holds the lock: it has renamed its library, not yet its checksum
+    path.write_bytes(built.read_bytes())
+    out = []
+    waiter = threading.Thread(target=lambda: out.append(compiled_functions([f])[0]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no "deleted and rebuilt": a publication in progress is not damage
+        waiter.start()
+        time.sleep(0.5)
+        assert waiter.is_alive() and path.exists()  # waiting, nothing deleted
+        Path(str(path) + ".sha256").write_text(Path(str(built) + ".sha256").read_text())  # the checksum
+        mtime = path.stat().st_mtime_ns
+        lock.unlink()  # published
+        waiter.join(timeout=120)
+    assert out and out[0] is not f
+    assert_same(f, out[0])
+    assert path.stat().st_mtime_ns == mtime  # loaded, not built again

@@ -18,7 +18,8 @@ The switch is the environment variable ``DROPLOON_CODEGEN``:
 
 The cache directory is ``$DROPLOON_CACHE_DIR``, else ``$XDG_CACHE_HOME/droploon``, else
 ``~/.cache/droploon``.  One shared library per function, named ``<function>-<key>.so`` with
-``key`` a hash of the generated C source, the CasADi version, the compiler (its resolved path,
+``key`` a hash of the function (CasADi's serialisation, from which the C is generated: cheaper
+to form than the C itself, ~3x), the CasADi version, the compiler (its resolved path,
 size and modification time) and the flags: a changed model, CasADi or compiler gives a new
 name, so a stale file is never looked up.  Beside each library, ``<same>.so.sha256`` holds the
 SHA-256 of its bytes.
@@ -26,10 +27,17 @@ SHA-256 of its bytes.
 Safety:
 
 * a library is compiled to a temporary file in the cache directory and moved into place with
-  :func:`os.replace` (atomic on POSIX), its checksum likewise, so a reader never sees a
-  half-written file; two processes compiling the same key both end with a working library
-  (the last rename wins, both files are complete); a file is only ever replaced or deleted,
-  never written in place, so a process that has a library loaded is not disturbed;
+  :func:`os.replace` (atomic on POSIX), then its checksum likewise, so a reader never sees a
+  half-written file; a file is only ever replaced or deleted, never written in place, so a
+  process that has a library loaded is not disturbed;
+* one build per library at a time: a builder holds ``<library>.building`` (created exclusively;
+  one older than :data:`_STALE_LOCK` seconds is taken to be left by a dead build and taken
+  over) until both renames are done.  A process that needs the library while it is being built
+  waits for the lock and loads the result (two processes building the same key both end with
+  the same working library), and a library without its checksum while the lock is held is a
+  publication in progress, not damage.  Without the lock two builds could interleave their
+  renames and leave one's library with the other's checksum (seen once in eight runs of the
+  two-process test: the bytes of two builds differ, the temporary C file's name is in them);
 * before a library is loaded its bytes must match its checksum (a truncated or overwritten file
   is never passed to ``dlopen``); after loading, every output must agree with the SX function
   at a fixed test input to a relative 1e-12 (NaN where the SX function gives NaN).  A file that
@@ -37,10 +45,8 @@ Safety:
   fails too, the SX function is used;
 * an unwritable cache directory, a failing compiler or any other error falls back to the SX
   function; nothing raises;
-* a background build holds ``<library>.building`` (created exclusively; one older than
-  :data:`_STALE_LOCK` seconds is taken over), so concurrent processes start one build per
-  library; it writes and renames exactly as above, and its result is checked like any cached
-  file when a later process loads it.
+* a background build (``auto``) takes the same lock and publishes the same way; its result is
+  checked like any cached file when a later process loads it.
 """
 from __future__ import annotations
 
@@ -143,15 +149,17 @@ def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]", "_", name)[:60]
 
 
-def library_path(function: ca.Function, source: Optional[str] = None, compiler: Optional[str] = None,
-                 directory: Optional[Path] = None) -> Path:
-    """Where the library of ``function`` is cached (its name carries the key)."""
+def library_path(function: ca.Function, compiler: Optional[str] = None, directory: Optional[Path] = None) -> Path:
+    """Where the library of ``function`` is cached (its name carries the key).
+
+    The key hashes the function's serialisation (the generated C is a function of it and of the
+    CasADi version, also in the key), the compiler and the flags.
+    """
     import hashlib
 
-    source = _source(function) if source is None else source
     compiler = compiler or find_compiler() or "none"
     digest = hashlib.sha256()
-    for part in (source, _casadi_version(), _compiler_identity(compiler), " ".join(FLAGS)):
+    for part in (function.serialize(), _casadi_version(), _compiler_identity(compiler), " ".join(FLAGS)):
         digest.update(part.encode())
         digest.update(b"\0")
     directory = cache_dir() if directory is None else directory
@@ -249,7 +257,8 @@ def _remove(path: Path) -> None:
 
 
 class _Build:
-    """One compiler process writing a temporary library beside its cache path."""
+    """One compiler process writing a temporary library beside its cache path (its caller holds the
+    library's build lock, which :meth:`close` releases)."""
 
     def __init__(self, compiler: str, source: str, path: Path) -> None:
         import subprocess
@@ -300,7 +309,7 @@ class _Build:
             self.close()
 
     def close(self) -> None:
-        """Stop the compiler if it still runs and remove the temporary files."""
+        """Stop the compiler if it still runs, remove the temporary files and release the build lock."""
         if self.process is not None:
             if self.process.poll() is None:
                 self.process.kill()
@@ -311,6 +320,7 @@ class _Build:
                 tmp.unlink()
             except OSError:
                 pass
+        _remove_quietly(_lock_path(self.path))
 
 
 #: niceness of the background build (it must not slow down the run that started it).  It stays in
@@ -383,6 +393,34 @@ def _take_lock(lock: Path) -> bool:
             except OSError:
                 return False
     return False
+
+
+def _wait_for_unlock(lock: Path, timeout: float = _COMPILE_TIMEOUT) -> None:
+    """Wait while another process holds ``lock`` (a stale lock is removed)."""
+    import time
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            if time.time() - lock.stat().st_mtime > _STALE_LOCK:
+                _remove_quietly(lock)
+                return
+        except OSError:  # no lock: nobody is building
+            return
+        time.sleep(0.02)
+
+
+def _lock_or_load(path: Path, reference: ca.Function) -> Optional[ca.Function]:
+    """Take the build lock of ``path`` (None: the caller builds, then releases it), or the library
+    another process built while this one waited for its lock."""
+    lock = _lock_path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    while not _take_lock(lock):
+        _wait_for_unlock(lock)
+        loaded, _ = _load(path, reference)
+        if loaded is not None:
+            return loaded
+    return None
 
 
 def _start_background_builds(compiler: str, jobs: Sequence[Tuple[str, Path]]) -> Dict[Path, str]:
@@ -472,25 +510,26 @@ def _compiled(functions: Sequence[ca.Function], tell: Callable[[str], None], wai
         tell("no C compiler found: generated C is off, the CasADi functions are used")
         return result
     directory = cache_dir()
-    sources = [_source(f) for f in functions]
-    paths = [library_path(f, s, compiler, directory) for f, s in zip(functions, sources)]
+    paths = [library_path(f, compiler, directory) for f in functions]
     pending: List[int] = []
     for i, (f, path) in enumerate(zip(functions, paths)):
         if str(path) in _LOADED:
             result[i] = _LOADED[str(path)]
             continue
+        if wait:  # a build in progress (its two renames) is waited for, never taken for damage
+            _wait_for_unlock(_lock_path(path))
         loaded, problem = _load(path, f)
         if loaded is not None:
             _LOADED[str(path)] = result[i] = loaded
             continue
-        if problem is not None:
+        if problem is not None and not _lock_path(path).exists():
             warnings.warn(f"generated C cache: {path} {problem}; deleted and rebuilt", CodegenWarning, stacklevel=4)
             _remove(path)
         pending.append(i)
     if not pending:
         return result
     if not wait:
-        skipped = _start_background_builds(compiler, [(sources[i], paths[i]) for i in pending])
+        skipped = _start_background_builds(compiler, [(_source(functions[i]), paths[i]) for i in pending])
         for i in pending:
             tell(f"generated C for {functions[i].name()}: {skipped.get(paths[i], 'compiling in the background')} "
                  f"into {paths[i]}; the CasADi function is used in this process")
@@ -499,8 +538,13 @@ def _compiled(functions: Sequence[ca.Function], tell: Callable[[str], None], wai
     try:
         for i in pending:
             try:
-                builds.append((i, _Build(compiler, sources[i], paths[i])))
+                other = _lock_or_load(paths[i], functions[i])  # one builder per library at a time
+                if other is not None:  # built by another process while this one waited
+                    _LOADED[str(paths[i])] = result[i] = other
+                    continue
+                builds.append((i, _Build(compiler, _source(functions[i]), paths[i])))
             except OSError as error:
+                _remove_quietly(_lock_path(paths[i]))
                 tell(f"generated C: cannot compile into {directory} ({error}); the CasADi function is used")
         for i, build in builds:
             problem = build.finish()
