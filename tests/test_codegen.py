@@ -278,6 +278,13 @@ def test_no_compiler_gives_the_casadi_kernels(cache, monkeypatch):
     _compare_evaluators(reference, candidate, point)
 
 
+@pytest.fixture
+def auto_cache(cache, monkeypatch):
+    """The empty cache of ``cache`` under the default switch (auto: builds in the background)."""
+    monkeypatch.setenv("DROPLOON_CODEGEN", "auto")
+    return cache
+
+
 def _wait_for(path: Path, timeout: float = 120.0) -> bool:
     """Wait for a background build: its library and checksum in place and its lock gone."""
     deadline = time.monotonic() + timeout
@@ -290,11 +297,8 @@ def _wait_for(path: Path, timeout: float = 120.0) -> bool:
 
 
 @needs_compiler
-def test_auto_builds_in_the_background_and_the_next_process_loads_it(tmp_path, monkeypatch):
-    cache = tmp_path / "cache"
-    monkeypatch.setenv("DROPLOON_CACHE_DIR", str(cache))
-    monkeypatch.setenv("DROPLOON_CODEGEN", "auto")
-    codegen.clear_memory_cache()
+def test_auto_builds_in_the_background_and_the_next_process_loads_it(auto_cache):
+    cache = auto_cache
     f = toy(5.0)
     started = time.perf_counter()
     (g,) = compiled_functions([f])
@@ -313,11 +317,8 @@ def test_auto_builds_in_the_background_and_the_next_process_loads_it(tmp_path, m
 
 
 @needs_compiler
-def test_a_background_build_holds_a_lock_and_a_stale_lock_is_taken_over(tmp_path, monkeypatch):
-    cache = tmp_path / "cache"
-    monkeypatch.setenv("DROPLOON_CACHE_DIR", str(cache))
-    monkeypatch.setenv("DROPLOON_CODEGEN", "auto")
-    codegen.clear_memory_cache()
+def test_a_background_build_holds_a_lock_and_a_stale_lock_is_taken_over(auto_cache):
+    cache = auto_cache
     f = toy(6.0)
     path = library_path(f)
     cache.mkdir()
@@ -332,13 +333,10 @@ def test_a_background_build_holds_a_lock_and_a_stale_lock_is_taken_over(tmp_path
     assert _wait_for(path) and intact(path)
 
 
-def test_a_failing_background_compiler_leaves_nothing_behind(tmp_path, monkeypatch):
-    cache = tmp_path / "cache"
-    monkeypatch.setenv("DROPLOON_CACHE_DIR", str(cache))
-    monkeypatch.setenv("DROPLOON_CODEGEN", "auto")
+def test_a_failing_background_compiler_leaves_nothing_behind(auto_cache, monkeypatch):
+    cache = auto_cache
     false = subprocess.run(["sh", "-c", "command -v false"], capture_output=True, text=True).stdout.strip()
     monkeypatch.setattr(codegen, "find_compiler", lambda: false)
-    codegen.clear_memory_cache()
     f = toy(7.0)
     assert compiled_functions([f])[0] is f
     lock = codegen._lock_path(library_path(f))
