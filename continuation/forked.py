@@ -17,6 +17,7 @@ return None with a warning, and the caller runs the branch itself.
 """
 from __future__ import annotations
 
+import gc
 import multiprocessing
 import os
 import sys
@@ -64,7 +65,15 @@ class ForkedRun:
         context = multiprocessing.get_context("fork")
         self._receive, send = context.Pipe(duplex=False)
         self._process = context.Process(target=_child, args=(send, run, to_key, progress), daemon=True)
-        self._process.start()
+        # the objects existing now are left out of the garbage collector's passes in both
+        # processes while the child runs: a pass would write to (and so copy) every page the two
+        # still share
+        gc.freeze()
+        try:
+            self._process.start()
+        except BaseException:
+            gc.unfreeze()
+            raise
         send.close()  # the child holds the sending end: EOF once it is gone
 
     def poll(self, report: Optional[Callable[[float], None]] = None) -> None:
@@ -112,6 +121,7 @@ class ForkedRun:
             self._process.join(timeout=5.0)
             if self._process.is_alive():  # pragma: no cover - a child that sent its result exits
                 self._process.terminate()
+            gc.unfreeze()
         kind, payload = message
         if kind != "done" or not isinstance(payload, Branch):
             warnings.warn(f"the branch traced in a forked process failed; tracing it here instead: {payload}",
@@ -127,6 +137,7 @@ class ForkedRun:
             self._process.terminate()
         self._process.join(timeout=5.0)
         self._receive.close()
+        gc.unfreeze()
 
 
 def _child(send: Any, run: BranchRun, to_key: Callable[[Any], Any], progress: bool) -> None:
