@@ -23,14 +23,15 @@ import os
 import sys
 import traceback
 import warnings
-from typing import Any, Callable, Optional, Tuple
+from typing import Any, Callable, List, Optional, Tuple
 
 from .results import Branch
 
 __all__ = ["ForkedRun", "can_fork"]
 
-#: the function run in the child: it receives a progress callback (or None) and returns a Branch
-BranchRun = Callable[[Optional[Callable[[float], None]]], Branch]
+#: the function run in the child: ``run(report, emit)`` returns a Branch; ``report(p)`` (None unless
+#: progress is asked for) sends a parameter value, ``emit(item)`` any picklable item to the parent
+BranchRun = Callable[[Optional[Callable[[float], None]], Callable[[Any], None]], Branch]
 
 
 def can_fork() -> bool:
@@ -50,8 +51,9 @@ class ForkedRun:
     Parameters
     ----------
     run : callable
-        ``run(report) -> Branch``, called in the child; ``report(p)`` (None unless ``progress``)
-        sends the parameter of every recorded point to the parent.
+        ``run(report, emit) -> Branch``, called in the child: ``report(p)`` (None unless
+        ``progress``) sends the parameter of a recorded point, ``emit(item)`` an item for
+        ``on_item`` in this process (e.g. work this process can do while the child goes on).
     to_key, from_key : callable
         Turn a problem of the branch into a picklable key and back (in the parent).
     progress : bool
@@ -62,6 +64,8 @@ class ForkedRun:
                  progress: bool = False) -> None:
         self._from_key = from_key
         self._early: Optional[Tuple[str, Any]] = None
+        #: items received while this process was busy (handled by result())
+        self._items: List[Any] = []
         context = multiprocessing.get_context("fork")
         self._receive, send = context.Pipe(duplex=False)
         self._process = context.Process(target=_child, args=(send, run, to_key, progress), daemon=True)
@@ -76,53 +80,63 @@ class ForkedRun:
             raise
         send.close()  # the child holds the sending end: EOF once it is gone
 
+    def _take(self, message: Tuple[str, Any], report: Optional[Callable[[float], None]]) -> bool:
+        """Handle one message; True if it is the end (the result or an error)."""
+        kind, payload = message
+        if kind == "progress":
+            if report is not None:
+                report(payload)
+            return False
+        if kind == "item":
+            self._items.append(payload)
+            return False
+        self._early = (kind, payload)
+        return True
+
     def poll(self, report: Optional[Callable[[float], None]] = None) -> None:
-        """Pass on the child's progress messages that have arrived (never blocks)."""
+        """Take the child's messages that have arrived, pass on its progress (never blocks).
+
+        Call it now and then while this process works: a child that emits items would
+        otherwise wait for the pipe to be read.
+        """
         try:
-            while self._receive.poll():
-                kind, payload = self._receive.recv()
-                if kind != "progress":  # the result came early: keep it for result()
-                    self._early = (kind, payload)
-                    return
-                if report is not None:
-                    report(payload)
+            while self._early is None and self._receive.poll():
+                self._take(self._receive.recv(), report)
         except (EOFError, OSError):
             return
 
     def result(self, report: Optional[Callable[[float], None]] = None,
-               idle: Optional[Callable[[], None]] = None) -> Optional[Branch]:
+               idle: Optional[Callable[[], None]] = None,
+               on_item: Optional[Callable[[Any], None]] = None) -> Optional[Branch]:
         """Wait for the child's branch; None (with a warning) if the child failed.
 
         ``idle()``, if given, is called once before waiting (work this process would do after
-        the child's result, e.g. importing what writes it; its exceptions are ignored).
+        the child's result, e.g. importing what writes it); ``on_item(item)`` for every item the
+        child emits, as they come.  Exceptions of both are ignored (a head start, never a
+        failure).
         """
-        message = self._early
-        if message is None and idle is not None:
-            self.poll(report)
-            message = self._early
-            if message is None:
-                try:
-                    idle()
-                except Exception:  # noqa: BLE001 - an optional head start, never a failure
-                    pass
+        self.poll(report)
+        if self._early is None and idle is not None:
+            _quietly(idle)
         try:
-            while message is None:
-                kind, payload = self._receive.recv()
-                if kind == "progress":
-                    if report is not None:
-                        report(payload)
-                    continue
-                message = (kind, payload)
+            while True:
+                while self._items:
+                    item = self._items.pop(0)
+                    if on_item is not None:
+                        _quietly(lambda: on_item(item))
+                if self._early is not None:
+                    break
+                self._take(self._receive.recv(), report)
         except (EOFError, OSError) as error:
-            message = ("error", f"the child process ended without a result ({error!r}, exit code "
-                                f"{self._process.exitcode})")
+            self._early = ("error", f"the child process ended without a result ({error!r}, exit code "
+                                    f"{self._process.exitcode})")
         finally:
             self._receive.close()
             self._process.join(timeout=5.0)
             if self._process.is_alive():  # pragma: no cover - a child that sent its result exits
                 self._process.terminate()
             gc.unfreeze()
-        kind, payload = message
+        kind, payload = self._early
         if kind != "done" or not isinstance(payload, Branch):
             warnings.warn(f"the branch traced in a forked process failed; tracing it here instead: {payload}",
                           RuntimeWarning, stacklevel=2)
@@ -140,10 +154,17 @@ class ForkedRun:
         gc.unfreeze()
 
 
+def _quietly(work: Callable[[], Any]) -> None:
+    try:
+        work()
+    except Exception:  # noqa: BLE001 - optional work in the parent's idle time
+        pass
+
+
 def _child(send: Any, run: BranchRun, to_key: Callable[[Any], Any], progress: bool) -> None:
     try:
         report = (lambda p: send.send(("progress", float(p)))) if progress else None
-        branch = run(report)
+        branch = run(report, lambda item: send.send(("item", item)))
         branch.problems = [to_key(problem) for problem in branch.problems]
         send.send(("done", branch))
     except BaseException:  # noqa: BLE001 - everything goes back to the parent, which runs the branch itself

@@ -39,6 +39,7 @@ from continuation import (
     RejectSpecialPoint,
     SpecialKind,
     continuation,
+    steps,
 )
 from continuation.collocation import prolongate
 from continuation.collocation.problem import CollocationFunctions
@@ -230,12 +231,19 @@ class DroploonProblems:
 
 
 # ---------------------------------------------------------------------------- hooks
+#: arrays with which a point traced in a forked child carries its refined solution to the parent,
+#: which computes the point's profile and measures from it (and removes them)
+DEFERRED = ("deferred_refined_mesh", "deferred_refined_w")
+
+
 class _MeshController:
     """Point callback (error estimate) and mesh adaptation for one branch."""
 
-    def __init__(self, problems: DroploonProblems, settings: BranchSettings, progress=None):
+    def __init__(self, problems: DroploonProblems, settings: BranchSettings, progress=None, deferred: bool = False):
         self.problems = problems
         self.settings = settings
+        #: leave the profile and the measures of every point to another process (:data:`DEFERRED`)
+        self.deferred = deferred
         self.last_error = 0.0
         self.progress = progress
         #: (mesh, u, refined solution) of the last point whose refined problem was solved
@@ -252,6 +260,44 @@ class _MeshController:
     def _profile(self, disc, u) -> dict:
         """The profile of a point on the common grid, recorded with it (``BranchPoint.arrays``)."""
         return {f"profile_{name}": values for name, values in profile_on_grid(disc, u, self.profile_grid).items()}
+
+    def _records(self, disc, u, p: float, errors: dict) -> dict:
+        """What a point records beyond its errors: its profile (arrays) and measures (scalars).
+
+        Deferred: instead, the refined solution they are computed from (:data:`DEFERRED`), for
+        :meth:`complete_deferred` in another process.
+        """
+        if self.deferred:
+            refined = errors.get("refined")
+            return {DEFERRED[0]: refined[0].nodes.copy() if refined is not None else np.zeros(0),
+                    DEFERRED[1]: refined[1].copy() if refined is not None else np.zeros(0)}
+        # lambda_s^cap, s0*, Q, ... and their errors (shells.measures)
+        return {**self._profile(disc, u), **recorded_measures(disc, u, p, errors)}
+
+    def deferred_records(self, mesh, u, p: float, refined_mesh, refined_w) -> dict:
+        """The records :meth:`_records` deferred, from the point and its refined solution (the same numbers)."""
+        problems = self.problems
+        disc = problems.discretised(mesh)
+        errors: dict = {"outputs": disc.outputs(u, disc.theta("area_stretch", p)), "refined": None,
+                        "refined_outputs": None}
+        if len(refined_w):
+            fine = problems.discretised(refined_mesh)
+            errors["refined"] = (fine, refined_w)
+            errors["refined_outputs"] = fine.outputs(refined_w, fine.theta("area_stretch", p))
+        return {**self._profile(disc, u), **recorded_measures(disc, u, p, errors)}
+
+    def complete_deferred(self, point, records: Optional[dict] = None) -> None:
+        """Record in ``point`` what a deferred controller left out (``records``: computed already)."""
+        if DEFERRED[0] not in point.arrays:
+            return
+        refined_mesh, refined_w = point.arrays.pop(DEFERRED[0]), point.arrays.pop(DEFERRED[1])
+        if records is None:
+            records = self.deferred_records(point.arrays["mesh"], point.u, point.p, refined_mesh, refined_w)
+        for key, value in records.items():  # in the order the point callback records them
+            if np.ndim(value) == 0:
+                point.callback_values[key] = float(value)
+            else:
+                point.arrays[key] = np.asarray(value)
 
     #: relative part of the apex-stress tolerance (the apex is reported and must keep its sign)
     apex_rtol = 1e-4
@@ -295,8 +341,7 @@ class _MeshController:
             "min_tension": outputs["min_tension"],
             "intervals": float(len(disc.nodes) - 1),
             "mesh": disc.nodes.copy(),  # the mesh is data carried with the point
-            **self._profile(disc, u),
-            **recorded_measures(disc, u, p, errors),  # lambda_s^cap, s0*, Q, ... and errors (shells.measures)
+            **self._records(disc, u, p, errors),
         }
 
     #: adapt when the estimated error exceeds this fraction of tol, down to ADAPT_TARGET: the
@@ -375,13 +420,14 @@ class _MeshController:
             apex_stress_error=errors["apex_stress"], volume_error=errors["volume_stretch"], intervals=float(intervals),
             min_tension=float(sol.min_tension),
         )
-        point.callback_values.update(recorded_measures(disc, w, sol.area_stretch, errors))
+        records = self._records(disc, w, sol.area_stretch, errors)
+        point.callback_values.update({key: float(v) for key, v in records.items() if np.ndim(v) == 0})
         # the tangent on the new mesh from the tangent system there (not prolongated: the
         # algebraic unknowns' part would be wrong, and with it e.g. dV/ds and the stability flags)
         slope_p = float(point.tangent[-1])
         point.tangent = np.append(area_stretch_derivative(disc, w, sol.area_stretch) * slope_p, slope_p)
         # what depends on the solution is recorded again for the polished point
-        point.arrays.update(self._profile(disc, w), mesh=disc.nodes.copy())
+        point.arrays.update({key: v for key, v in records.items() if np.ndim(v) != 0}, mesh=disc.nodes.copy())
         slopes = dict(zip(disc.bvp.observable_names,
                           disc.bvp.observable_gradients(w, np.append(point.theta, point.p)) @ point.tangent[:-1]))
         point.monitor_slopes = {name: float(slopes[name]) for name in point.monitor_slopes}
@@ -670,34 +716,59 @@ def _trace(scene: Scene, settings: BranchSettings, discretisation, progress, par
     weights = problems.arclength_weights(start, u0)
     flat = scene.reference.flat_area_stretch
 
-    def run(direction: int, report=None):
-        controller = _MeshController(problems, settings, report)
+    def run(direction: int, report=None, emit=None) -> Branch:
+        """One branch; with ``emit`` (in a forked child) the points' profiles and measures are
+        left to the parent: every point, once final, is emitted with what they need."""
+        controller = _MeshController(problems, settings, report, deferred=emit is not None)
         options = _options(settings, direction, flat, scene.model, weights)
-        return continuation(
-            problems.problem(len(start.nodes) - 1), u0, 1.0, options, theta=problems.theta(start), direction=direction,
-            point_callback=controller.point_callback, adapt=controller.adapt, needs_adaptation=controller.needs_adaptation,
-            polish=controller.polish_special,
-        )
+        arguments = (problems.problem(len(start.nodes) - 1), u0, 1.0, options)
+        hooks: Dict[str, Any] = dict(
+            theta=problems.theta(start), direction=direction, point_callback=controller.point_callback,
+            adapt=controller.adapt, needs_adaptation=controller.needs_adaptation, polish=controller.polish_special)
+        if emit is None:
+            return continuation(*arguments, **hooks)
+        points = steps(*arguments, **hooks)
+        for index, point in enumerate(points):
+            if DEFERRED[0] in point.arrays:
+                emit((index, point.p, point.u, point.arrays["mesh"], point.arrays[DEFERRED[0]], point.arrays[DEFERRED[1]]))
+        return points.branch
 
     # the deflation in a forked child, forked before the progress bar exists (tqdm's monitor thread)
     child = None
     if parallel and settings.deflate and can_fork():
-        child = ForkedRun(lambda report: run(-1, report), problems.intervals_of, problems.problem, progress=bool(progress))
+        child = ForkedRun(lambda report, emit: run(-1, report, emit), problems.intervals_of, problems.problem,
+                          progress=bool(progress))
     bar = _progress_bar(progress, settings)
     report = bar.update if bar else None
     branches = {}
     if child is not None:
-        try:
-            def report_both(p: float) -> None:  # this branch's progress, then the child's
-                assert report is not None and child is not None
-                report(p)
-                child.poll(report)
+        forked = child
 
-            branches["inflation"] = run(+1, report_both if report else None)
+        def report_both(p: float) -> None:  # this branch's progress, then the child's (its pipe read)
+            if report is not None:
+                report(p)
+            forked.poll(report)
+
+        try:
+            branches["inflation"] = run(+1, report_both)
         except BaseException:
-            child.cancel()
+            forked.cancel()
             raise
-        deflation = child.result(report, idle=_prefetch_writers)
+        # while the child traces, this process computes the profiles and measures of its points
+        completer = _MeshController(problems, settings)
+        computed: Dict[int, tuple] = {}
+
+        def complete(item) -> None:
+            index, p, u, mesh, refined_mesh, refined_w = item
+            computed[index] = (p, u, refined_w, completer.deferred_records(mesh, u, p, refined_mesh, refined_w))
+
+        deflation = forked.result(report, idle=_prefetch_writers, on_item=complete)
+        if deflation is not None:
+            for index, point in enumerate(deflation.points):
+                done = computed.get(index)
+                same = (done is not None and done[0] == point.p and np.array_equal(done[1], point.u)
+                        and DEFERRED[1] in point.arrays and np.array_equal(done[2], point.arrays[DEFERRED[1]]))
+                completer.complete_deferred(point, done[3] if same and done is not None else None)
         # if the child failed (or its result could not be read), the deflation is traced here
         branches["deflation"] = deflation if deflation is not None else run(-1, report)
     else:

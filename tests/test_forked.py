@@ -1,5 +1,6 @@
 """The deflation traced in a forked process beside the inflation (issue 8): same numbers, safe fallback."""
 import os
+import time
 
 import numpy as np
 import pytest
@@ -24,22 +25,23 @@ def _branch_with_problems(keys):
 
 
 def test_the_child_branch_comes_back_with_its_problems_rebuilt_and_its_progress_relayed():
-    def run(report):
+    def run(report, emit):
         for p in (0.9, 0.8):
             report(p)
+            emit(("item", p))
         return _branch_with_problems(["N=16", "N=24"])
 
-    seen = []
+    seen, items = [], []
     child = forked.ForkedRun(run, to_key=lambda problem: problem.lower(), from_key=lambda key: ("rebuilt", key),
                              progress=True)
-    branch = child.result(seen.append)
-    assert seen == [0.9, 0.8]
+    branch = child.result(seen.append, on_item=items.append)
+    assert seen == [0.9, 0.8] and items == [("item", 0.9), ("item", 0.8)]
     assert branch.problems == [("rebuilt", "n=16"), ("rebuilt", "n=24")]
 
 
 @pytest.mark.parametrize("failure", ["raises", "dies"])
 def test_a_failing_child_gives_none_with_a_warning(failure):
-    def run(report):
+    def run(report, emit):
         if failure == "dies":
             os._exit(3)
         raise ArithmeticError("no branch today")
@@ -81,7 +83,7 @@ def test_a_failed_child_leaves_the_deflation_to_this_process(serial_trace, monke
 
 
 def test_idle_work_runs_while_waiting_and_cannot_break_the_result():
-    def run(report):
+    def run(report, emit):
         return _branch_with_problems([1])
 
     calls = []
@@ -92,6 +94,30 @@ def test_idle_work_runs_while_waiting_and_cannot_break_the_result():
     def failing_idle():
         raise ImportError("no writer here")
 
-    child = forked.ForkedRun(lambda report: (__import__("time").sleep(0.2), _branch_with_problems([2]))[1],
-                             to_key=int, from_key=int)
-    assert child.result(idle=failing_idle).problems == [2]
+    def slow(report, emit):
+        time.sleep(0.2)
+        emit("an item")
+        return _branch_with_problems([2])
+
+    def failing_on_item(item):
+        raise ValueError(item)
+
+    child = forked.ForkedRun(slow, to_key=int, from_key=int)
+    assert child.result(idle=failing_idle, on_item=failing_on_item).problems == [2]
+
+
+def test_a_child_emitting_more_than_the_pipe_holds_does_not_stall_while_this_process_works():
+    def run(report, emit):
+        for k in range(40):
+            emit(np.full(2000, float(k)))  # 16 kB each: 640 kB, ten times a pipe's buffer
+        return _branch_with_problems([3])
+
+    child = forked.ForkedRun(run, to_key=int, from_key=int)
+    deadline = time.monotonic() + 5.0
+    while child._early is None and time.monotonic() < deadline:  # this process "works", reading now and then
+        time.sleep(0.01)
+        child.poll()
+    assert child._early is not None and child._early[0] == "done"  # the child finished meanwhile
+    items = []
+    assert child.result(on_item=items.append).problems == [3]
+    assert [float(item[0]) for item in items] == [float(k) for k in range(40)]
