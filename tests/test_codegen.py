@@ -375,3 +375,10 @@ def test_a_build_in_progress_elsewhere_is_waited_for_not_taken_for_damage(cache,
     assert out and out[0] is not f
     assert_same(f, out[0])
     assert path.stat().st_mtime_ns == mtime  # loaded, not built again
+
+
+def test_no_background_build_without_a_python_interpreter(auto_cache, monkeypatch):
+    monkeypatch.setattr(sys, "executable", "/opt/some-app/bin/app")  # Python embedded in an application
+    f = toy(9.0)
+    assert compiled_functions([f])[0] is f
+    assert not auto_cache.exists() or sorted(p.name for p in auto_cache.iterdir()) == []  # nothing started

@@ -335,7 +335,7 @@ _BACKGROUND = """
 import hashlib, os, subprocess, sys, tempfile
 try:
     os.nice(%d)
-except OSError:
+except Exception:  # no os.nice (Windows) or not permitted
     pass
 compiler, count = sys.argv[1], int(sys.argv[2])
 flags, jobs = sys.argv[3:3 + count], sys.argv[3 + count:]
@@ -423,6 +423,14 @@ def _lock_or_load(path: Path, reference: ca.Function) -> Optional[ca.Function]:
     return None
 
 
+def _runs_python(executable: Optional[str]) -> bool:
+    """True if ``executable`` is a Python interpreter that can run the background build."""
+    import sys
+
+    return bool(executable) and not getattr(sys, "frozen", False) and \
+        os.path.basename(str(executable)).lower().startswith(("python", "pypy"))
+
+
 def _start_background_builds(compiler: str, jobs: Sequence[Tuple[str, Path]]) -> Dict[Path, str]:
     """Start one detached, lowest-priority process building the (source, path) jobs in turn.
 
@@ -435,6 +443,8 @@ def _start_background_builds(compiler: str, jobs: Sequence[Tuple[str, Path]]) ->
     skipped: Dict[Path, str] = {}
     arguments: List[str] = []
     locks: List[Path] = []
+    if not _runs_python(sys.executable):  # e.g. an application embedding Python, or a frozen one
+        return {path: "no Python interpreter to compile it in the background" for _, path in jobs}
     try:
         for source, path in jobs:
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -449,7 +459,7 @@ def _start_background_builds(compiler: str, jobs: Sequence[Tuple[str, Path]]) ->
             arguments += [c_file, str(path), str(lock)]
         if arguments:
             # its own process group (an interrupt of this command does not reach it), same session
-            group = {"process_group": 0} if sys.version_info >= (3, 11) else {}
+            group = {"process_group": 0} if sys.version_info >= (3, 11) and os.name == "posix" else {}
             subprocess.Popen([sys.executable, "-I", "-S", "-c", _BACKGROUND, compiler, str(len(FLAGS)), *FLAGS,
                               *arguments], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                              stderr=subprocess.DEVNULL, close_fds=True, **group)  # type: ignore[call-overload]
