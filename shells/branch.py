@@ -761,6 +761,7 @@ def _trace(scene: Scene, settings: BranchSettings, discretisation, progress, par
         def complete(item) -> None:
             index, p, u, mesh, refined_mesh, refined_w = item
             computed[index] = (p, u, refined_w, completer.deferred_records(mesh, u, p, refined_mesh, refined_w))
+            problems.problem(len(mesh) - 1)  # built now (cached): the branch's problems are rebuilt from it
 
         deflation = forked.result(report, idle=_prefetch_writers, on_item=complete)
         if deflation is not None:
