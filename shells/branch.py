@@ -271,7 +271,10 @@ class _MeshController:
             refined = errors.get("refined")
             return {DEFERRED[0]: refined[0].nodes.copy() if refined is not None else np.zeros(0),
                     DEFERRED[1]: refined[1].copy() if refined is not None else np.zeros(0)}
-        # lambda_s^cap, s0*, Q, ... and their errors (shells.measures)
+        return self._measured(disc, u, p, errors)
+
+    def _measured(self, disc, u, p: float, errors: dict) -> dict:
+        """The profile and lambda_s^cap, s0*, Q, ... with their errors (shells.measures)."""
         return {**self._profile(disc, u), **recorded_measures(disc, u, p, errors)}
 
     def deferred_records(self, mesh, u, p: float, refined_mesh, refined_w) -> dict:
@@ -284,7 +287,7 @@ class _MeshController:
             fine = problems.discretised(refined_mesh)
             errors["refined"] = (fine, refined_w)
             errors["refined_outputs"] = fine.outputs(refined_w, fine.theta("area_stretch", p))
-        return {**self._profile(disc, u), **recorded_measures(disc, u, p, errors)}
+        return self._measured(disc, u, p, errors)
 
     def complete_deferred(self, point, records: Optional[dict] = None) -> None:
         """Record in ``point`` what a deferred controller left out (``records``: computed already)."""
@@ -740,40 +743,10 @@ def _trace(scene: Scene, settings: BranchSettings, discretisation, progress, par
                           progress=bool(progress))
     bar = _progress_bar(progress, settings)
     report = bar.update if bar else None
-    branches = {}
     if child is not None:
-        forked = child
-
-        def report_both(p: float) -> None:  # this branch's progress, then the child's (its pipe read)
-            if report is not None:
-                report(p)
-            forked.poll(report)
-
-        try:
-            branches["inflation"] = run(+1, report_both)
-        except BaseException:
-            forked.cancel()
-            raise
-        # while the child traces, this process computes the profiles and measures of its points
-        completer = _MeshController(problems, settings)
-        computed: Dict[int, tuple] = {}
-
-        def complete(item) -> None:
-            index, p, u, mesh, refined_mesh, refined_w = item
-            computed[index] = (p, u, refined_w, completer.deferred_records(mesh, u, p, refined_mesh, refined_w))
-            problems.problem(len(mesh) - 1)  # built now (cached): the branch's problems are rebuilt from it
-
-        deflation = forked.result(report, idle=_prefetch_writers, on_item=complete)
-        if deflation is not None:
-            for index, point in enumerate(deflation.points):
-                done = computed.get(index)
-                same = (done is not None and done[0] == point.p and np.array_equal(done[1], point.u)
-                        and DEFERRED[1] in point.arrays and np.array_equal(done[2], point.arrays[DEFERRED[1]]))
-                completer.complete_deferred(point, done[3] if same and done is not None else None)
-        # if the child failed (or its result could not be read), the deflation is traced here
-        branches["deflation"] = deflation if deflation is not None else run(-1, report)
+        branches = _trace_beside(child, run, problems, settings, report)
     else:
-        branches["inflation"] = run(+1, report)
+        branches = {"inflation": run(+1, report)}
         if settings.deflate:
             branches["deflation"] = run(-1, report)
     if bar:
@@ -782,6 +755,41 @@ def _trace(scene: Scene, settings: BranchSettings, discretisation, progress, par
 
     table = branch_dataset(scene, settings, problems, branches)
     return Trace(scene, settings, table, branches["inflation"], branches.get("deflation"), time.perf_counter() - started)
+
+
+def _trace_beside(child: ForkedRun, run, problems: DroploonProblems, settings: BranchSettings, report) -> Dict[str, Branch]:
+    """The inflation here while ``child`` traces the deflation; this process then records the
+    child's points (their profiles and measures) as they come, and traces the deflation itself
+    if the child fails."""
+
+    def report_both(p: float) -> None:  # this branch's progress, then the child's (its pipe read)
+        if report is not None:
+            report(p)
+        child.poll(report)
+
+    try:
+        inflation = run(+1, report_both)
+    except BaseException:
+        child.cancel()
+        raise
+    completer = _MeshController(problems, settings)
+    computed: Dict[int, tuple] = {}
+
+    def complete(item) -> None:
+        index, p, u, mesh, refined_mesh, refined_w = item
+        computed[index] = (p, u, refined_w, completer.deferred_records(mesh, u, p, refined_mesh, refined_w))
+        problems.problem(len(mesh) - 1)  # built now (cached): the branch's problems are rebuilt from it
+
+    deflation = child.result(report, idle=_prefetch_writers, on_item=complete)
+    if deflation is None:  # the child failed (or its result could not be read): traced here
+        return {"inflation": inflation, "deflation": run(-1, report)}
+    for index, point in enumerate(deflation.points):
+        done = computed.get(index)
+        unchanged = (done is not None and DEFERRED[1] in point.arrays and done[0] == point.p
+                     and np.array_equal(done[1], point.u) and np.array_equal(done[2], point.arrays[DEFERRED[1]]))
+        # a point replaced after it was emitted (not seen in practice) is recorded from scratch
+        completer.complete_deferred(point, done[3] if unchanged and done is not None else None)
+    return {"inflation": inflation, "deflation": deflation}
 
 
 def continue_to(scene: Scene, control: str, target: float, discretisation: Discretisation = None,

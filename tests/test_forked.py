@@ -121,3 +121,19 @@ def test_a_child_emitting_more_than_the_pipe_holds_does_not_stall_while_this_pro
     items = []
     assert child.result(on_item=items.append).problems == [3]
     assert [float(item[0]) for item in items] == [float(k) for k in range(40)]
+
+
+def test_points_whose_records_did_not_arrive_are_recorded_at_the_end(serial_trace, monkeypatch):
+    """The parent records every point the child emitted; one it has no record of (e.g. replaced
+    after it was emitted) is recorded from its refined solution at the end, with the same numbers."""
+    scene, serial = serial_trace
+    take = forked.ForkedRun._take
+
+    def drop_items(self, message, report):
+        return False if message[0] == "item" else take(self, message, report)
+
+    monkeypatch.setattr(forked.ForkedRun, "_take", drop_items)
+    again = shells.trace(scene, stretch_max=2.0, pressure_stop=1e-4, parallel=True).dataset
+    a = serial.dataset
+    assert list(a.data_vars) == list(again.data_vars)
+    assert [name for name in a.data_vars if not _same(a[name].values, again[name].values)] == []
