@@ -382,3 +382,27 @@ def test_no_background_build_without_a_python_interpreter(auto_cache, monkeypatc
     f = toy(9.0)
     assert compiled_functions([f])[0] is f
     assert not auto_cache.exists() or sorted(p.name for p in auto_cache.iterdir()) == []  # nothing started
+
+
+@needs_compiler
+@pytest.mark.parametrize("setting", ["1", "auto"])
+def test_a_lock_left_by_a_build_that_died_is_taken_over_at_once(cache, monkeypatch, setting):
+    monkeypatch.setenv("DROPLOON_CODEGEN", setting)
+    f = toy(10.0 if setting == "1" else 11.0)
+    path = library_path(f)
+    cache.mkdir()
+    gone = subprocess.Popen(["true"])
+    gone.wait()  # its process id names no process any more
+    lock = codegen._lock_path(path)
+    codegen._set_lock_holder(lock, gone.pid)
+    started = time.monotonic()
+    (g,) = compiled_functions([f])
+    if setting == "1":  # compiled now, without waiting for the dead build
+        assert g is not f and time.monotonic() - started < 60
+    else:  # a background build started at once
+        assert g is f and _wait_for(path)
+    assert intact(path) and not lock.exists()
+    # a lock naming a live process on this host is respected
+    codegen._set_lock_holder(lock, os.getpid())
+    assert not codegen._stale(lock)
+    lock.unlink()

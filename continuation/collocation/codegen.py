@@ -30,9 +30,10 @@ Safety:
   :func:`os.replace` (atomic on POSIX), then its checksum likewise, so a reader never sees a
   half-written file; a file is only ever replaced or deleted, never written in place, so a
   process that has a library loaded is not disturbed;
-* one build per library at a time: a builder holds ``<library>.building`` (created exclusively;
-  one older than :data:`_STALE_LOCK` seconds is taken to be left by a dead build and taken
-  over) until both renames are done.  A process that needs the library while it is being built
+* one build per library at a time: a builder holds ``<library>.building`` (created exclusively,
+  naming the building process and its host) until both renames are done; a lock whose process
+  is gone (on this host), or older than :data:`_STALE_LOCK` seconds, was left by a dead build and
+  is taken over.  A process that needs the library while it is being built
   waits for the lock and loads the result (two processes building the same key both end with
   the same working library), and a library without its checksum while the lock is held is a
   publication in progress, not damage.  Without the lock two builds could interleave their
@@ -377,21 +378,58 @@ def _lock_path(path: Path) -> Path:
     return path.with_name(path.name + ".building")
 
 
-def _take_lock(lock: Path) -> bool:
-    """Create ``lock`` exclusively (taking over a stale one); False if another build holds it."""
+def _holder(pid: int) -> str:
+    """What a lock file says: the building process, ``<host> <pid>``."""
+    import socket
+
+    return f"{socket.gethostname()} {pid}\n"
+
+
+def _set_lock_holder(lock: Path, pid: int) -> None:
+    """Name ``pid`` (on this host) as the process building under ``lock``."""
+    try:
+        lock.write_text(_holder(pid))
+    except OSError:
+        pass
+
+
+def _stale(lock: Path) -> bool:
+    """True if ``lock`` was left by a build that is gone: its process (on this host) no longer
+    exists, or it is older than :data:`_STALE_LOCK` seconds (a holder on another host, or none named)."""
+    import socket
     import time
 
+    try:
+        if time.time() - lock.stat().st_mtime > _STALE_LOCK:
+            return True
+        host, pid = lock.read_text().split()
+    except (OSError, ValueError):  # gone, or not written yet: not stale
+        return False
+    if host != socket.gethostname():
+        return False
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return True
+    except (OSError, ValueError):  # exists under another user, or unreadable: alive
+        return False
+    return False
+
+
+def _take_lock(lock: Path) -> bool:
+    """Create ``lock`` exclusively, naming this process (taking over a stale one); False if
+    another build holds it."""
     for _ in range(2):
         try:
-            os.close(os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644))
-            return True
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
         except FileExistsError:
-            try:
-                if time.time() - lock.stat().st_mtime <= _STALE_LOCK:
-                    return False
-                lock.unlink()  # left by a build that died: take it over
-            except OSError:
+            if not _stale(lock):
                 return False
+            _remove_quietly(lock)  # left by a build that died: take it over
+            continue
+        with os.fdopen(fd, "w") as handle:
+            handle.write(_holder(os.getpid()))
+        return True
     return False
 
 
@@ -400,12 +438,9 @@ def _wait_for_unlock(lock: Path, timeout: float = _COMPILE_TIMEOUT) -> None:
     import time
 
     deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        try:
-            if time.time() - lock.stat().st_mtime > _STALE_LOCK:
-                _remove_quietly(lock)
-                return
-        except OSError:  # no lock: nobody is building
+    while time.monotonic() < deadline and lock.exists():
+        if _stale(lock):
+            _remove_quietly(lock)
             return
         time.sleep(0.02)
 
@@ -460,9 +495,11 @@ def _start_background_builds(compiler: str, jobs: Sequence[Tuple[str, Path]]) ->
         if arguments:
             # its own process group (an interrupt of this command does not reach it), same session
             group = {"process_group": 0} if sys.version_info >= (3, 11) and os.name == "posix" else {}
-            subprocess.Popen([sys.executable, "-I", "-S", "-c", _BACKGROUND, compiler, str(len(FLAGS)), *FLAGS,
-                              *arguments], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                             stderr=subprocess.DEVNULL, close_fds=True, **group)  # type: ignore[call-overload]
+            builder = subprocess.Popen([sys.executable, "-I", "-S", "-c", _BACKGROUND, compiler, str(len(FLAGS)),
+                                        *FLAGS, *arguments], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                       stderr=subprocess.DEVNULL, close_fds=True, **group)  # type: ignore[call-overload]
+            for lock in locks:  # the builder holds them now (a killed one leaves them stale at once)
+                _set_lock_holder(lock, builder.pid)
     except OSError as error:
         for lock in locks:
             _remove_quietly(lock)
