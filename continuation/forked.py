@@ -80,18 +80,16 @@ class ForkedRun:
             raise
         send.close()  # the child holds the sending end: EOF once it is gone
 
-    def _take(self, message: Tuple[str, Any], report: Optional[Callable[[float], None]]) -> bool:
-        """Handle one message; True if it is the end (the result or an error)."""
+    def _take(self, message: Tuple[str, Any], report: Optional[Callable[[float], None]]) -> None:
+        """Handle one message: progress passed on, an item kept, the end (result or error) kept."""
         kind, payload = message
         if kind == "progress":
             if report is not None:
                 report(payload)
-            return False
-        if kind == "item":
+        elif kind == "item":
             self._items.append(payload)
-            return False
-        self._early = (kind, payload)
-        return True
+        else:
+            self._early = (kind, payload)
 
     def poll(self, report: Optional[Callable[[float], None]] = None) -> None:
         """Take the child's messages that have arrived, pass on its progress (never blocks).
@@ -131,11 +129,7 @@ class ForkedRun:
             self._early = ("error", f"the child process ended without a result ({error!r}, exit code "
                                     f"{self._process.exitcode})")
         finally:
-            self._receive.close()
-            self._process.join(timeout=5.0)
-            if self._process.is_alive():  # pragma: no cover - a child that sent its result exits
-                self._process.terminate()
-            gc.unfreeze()
+            self._end(wait=True)
         kind, payload = self._early
         if kind != "done" or not isinstance(payload, Branch):
             warnings.warn(f"the branch traced in a forked process failed; tracing it here instead: {payload}",
@@ -147,10 +141,16 @@ class ForkedRun:
 
     def cancel(self) -> None:
         """Stop the child (the caller failed or was interrupted)."""
+        self._end(wait=False)
+
+    def _end(self, wait: bool) -> None:
+        """Close the pipe, reap the child (given 5 s to end by itself if ``wait``), unfreeze the collector."""
+        self._receive.close()
+        if wait:
+            self._process.join(timeout=5.0)
         if self._process.is_alive():
             self._process.terminate()
         self._process.join(timeout=5.0)
-        self._receive.close()
         gc.unfreeze()
 
 
