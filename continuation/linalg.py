@@ -139,7 +139,7 @@ def superlu_factorize(matrix: sparse.csc_matrix, permc_spec: str = "COLAMD") -> 
     SingularMatrixError
         If the matrix has non-finite entries or is exactly singular.
     """
-    if not np.all(np.isfinite(matrix.data)):
+    if not np.isfinite(matrix.data).all():
         raise SingularMatrixError("matrix has non-finite entries")
     try:
         return sparse_linalg.splu(matrix, permc_spec=permc_spec)
@@ -156,7 +156,7 @@ def superlu_solve(lu: SuperLU, rhs: ArrayLike, transpose: bool = False) -> Float
         If the solution is not finite (numerically singular matrix).
     """
     solution: FloatArray = lu.solve(np.ascontiguousarray(rhs, dtype=float), trans="T" if transpose else "N")
-    if not np.all(np.isfinite(solution)):
+    if not np.isfinite(solution).all():
         raise SingularMatrixError("linear solve produced non-finite values")
     return solution
 
@@ -425,7 +425,7 @@ class CustomFactorization:
         except np.linalg.LinAlgError as error:
             raise SingularMatrixError(str(error)) from error
         solution = np.asarray(solution, dtype=float)
-        if not np.all(np.isfinite(solution)):
+        if not np.isfinite(solution).all():
             raise SingularMatrixError("linear solve produced non-finite values")
         return solution
 

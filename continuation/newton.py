@@ -187,7 +187,7 @@ def bordered_newton(problem: Problem, u0: ArrayLike, p0: float, theta: FloatArra
         except SingularMatrixError as error:
             return NewtonResult(False, u, p, iteration, residual_norm, step_norm, linearization, True,
                                 f"singular test-function system at iteration {iteration}: {error}", value)
-        if not (np.isfinite(value) and np.all(np.isfinite(gradient))):
+        if not (np.isfinite(value) and np.isfinite(gradient).all()):
             return NewtonResult(False, u, p, iteration, residual_norm, step_norm, linearization, False,
                                 f"non-finite constraint after {iteration} iterations", value)
         if iteration > 0 and step_norm <= step_tol and abs(value) <= max(tol, 1e3 * tol * (residual_norm > tol)) and (
@@ -207,7 +207,7 @@ def bordered_newton(problem: Problem, u0: ArrayLike, p0: float, theta: FloatArra
         except SingularMatrixError as error:
             return NewtonResult(False, u, p, iteration, residual_norm, step_norm, linearization, True,
                                 f"singular bordered Jacobian at iteration {iteration + 1}: {error}", value)
-        if not np.all(np.isfinite(dx)):
+        if not np.isfinite(dx).all():
             return NewtonResult(False, u, p, iteration, residual_norm, step_norm, linearization, False,
                                 f"non-finite Newton update at iteration {iteration + 1}", value)
         previous_step = step_norm

@@ -111,8 +111,8 @@ class Linearization:
 
     def is_finite(self) -> bool:
         """True when residual and derivatives are all finite."""
-        return bool(np.all(np.isfinite(self.residual)) and np.all(np.isfinite(self.jacobian_values))
-                    and np.all(np.isfinite(self.parameter_derivative)))
+        return bool(np.isfinite(self.residual).all() and np.isfinite(self.jacobian_values).all()
+                    and np.isfinite(self.parameter_derivative).all())
 
 
 class LazyLinearization(Linearization):
@@ -146,11 +146,11 @@ class LazyLinearization(Linearization):
 
     def is_finite(self) -> bool:
         """True when the residual and the derivatives evaluated so far are all finite."""
-        if not np.all(np.isfinite(self.residual)):
+        if not np.isfinite(self.residual).all():
             return False
         if self._derivatives is None:
             return True
-        return bool(np.all(np.isfinite(self._derivatives[0])) and np.all(np.isfinite(self._derivatives[1])))
+        return bool(np.isfinite(self._derivatives[0]).all() and np.isfinite(self._derivatives[1]).all())
 
 
 def _check_function(name: str, function: ca.Function, n: int, n_theta: Optional[int],
@@ -342,7 +342,7 @@ class Problem:
         values = np.asarray(theta, dtype=float).ravel()
         if values.size != self.n_theta:
             raise InvalidInputError(f"{self.name}: theta must have {self.n_theta} elements, got {values.size}")
-        if not np.all(np.isfinite(values)):
+        if not np.isfinite(values).all():
             raise InvalidInputError(f"{self.name}: theta must be finite")
         return values
 
@@ -351,7 +351,7 @@ class Problem:
         values = np.asarray(u, dtype=float).ravel()
         if values.size != self.n:
             raise InvalidInputError(f"{label} must have n={self.n} elements for {self.name}, got {values.size}")
-        if not np.all(np.isfinite(values)):
+        if not np.isfinite(values).all():
             raise InvalidInputError(f"{label} must be finite")
         return values
 

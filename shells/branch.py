@@ -698,16 +698,25 @@ def trace(
         return _trace(scene, checked, discretisation, progress, parallel)
 
 
+#: the threadpoolctl controller of the BLAS libraries loaded (built once: a scan of the loaded
+#: shared libraries costs ~1 ms, paid by every trace of a sweep before)
+_BLAS_CONTROLLER: list = []
+
+
 def _single_blas_thread():
     """One BLAS thread while tracing: the factorised systems are small, threads only compete.
 
     SciPy carries its own BLAS, loaded with scipy.linalg: it must be loaded before the limit is
-    set, or the limit does not reach it.
+    set, or the limit does not reach it.  The controller is built at the first trace; a BLAS
+    library loaded after it (none of the package's own) is not limited.
     """
     import scipy.linalg.lapack  # noqa: F401
-    from threadpoolctl import threadpool_limits
 
-    return threadpool_limits(limits=1, user_api="blas")
+    if not _BLAS_CONTROLLER:
+        from threadpoolctl import ThreadpoolController
+
+        _BLAS_CONTROLLER.append(ThreadpoolController())
+    return _BLAS_CONTROLLER[0].limit(limits=1, user_api="blas")
 
 
 def _trace(scene: Scene, settings: BranchSettings, discretisation, progress, parallel: bool = False) -> Trace:

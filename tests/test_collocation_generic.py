@@ -222,3 +222,26 @@ def test_the_declared_order_of_a_scheme_is_the_observed_one(kind, degree):
             errors.append(abs(bvp.output_values(w, theta)["slope_at_left"] - 1.0))
     observed = np.log2(errors[0] / errors[1])
     assert abs(observed - scheme(degree, kind).order) < 0.5, (observed, scheme(degree, kind).order)
+
+
+@pytest.mark.parametrize("degree", [1, 3, 4, 6])
+def test_lagrange_basis_interpolates_polynomials_and_keeps_the_rounding_of_the_product(degree):
+    """The broadcast Lagrange basis: l_j(x_k) = delta_jk, polynomials of degree <= d reproduced, and
+    the same bits as the product taken term by term (the loop it replaced)."""
+    from continuation.collocation.scheme import _lagrange_basis, scheme
+
+    sch = scheme(degree, "legendre")
+    for nodes in (tuple(sch.nodes), tuple(sch.tau)):
+        points = np.asarray(nodes)
+        x = np.random.default_rng(degree).uniform(0.0, 1.0, 37)
+        basis = _lagrange_basis(nodes, x)
+        np.testing.assert_allclose(_lagrange_basis(nodes, points), np.eye(len(points)), atol=1e-13)
+        for power in range(len(points)):
+            np.testing.assert_allclose(basis @ points ** power, x ** power, atol=1e-12)
+        looped = np.ones((len(x), len(points)))
+        for j in range(len(points)):
+            for m in range(len(points)):
+                if m != j:
+                    looped[:, j] *= (x - points[m]) / (points[j] - points[m])
+        assert np.array_equal(basis, looped)
+

@@ -83,3 +83,18 @@ def test_events_on_an_extremum_have_the_active_points_gradient():
     up = functions.scalars(u + h * direction, 0.95, theta)[0][0]
     down = functions.scalars(u - h * direction, 0.95, theta)[0][0]
     assert (up - down) / (2 * h) == pytest.approx(gradients[0, :-1] @ direction, rel=1e-5)
+
+
+def test_block_jacobians_share_a_read_only_structure():
+    """Every Jacobian of a block evaluator shares the template's index arrays: they must be read-only."""
+    sol = shells.solve(shells.Scene(shells.NeoHooke(alpha=1.0), 0.5), area_stretch=1.5)
+    disc = sol.discretised
+    _, jac = disc.evaluate(sol.w, disc.theta("area_stretch", 1.5))
+    _, other = disc.evaluate(sol.w * 1.0001, disc.theta("area_stretch", 1.5))
+    assert jac.indices is other.indices and jac.data is not other.data
+    with pytest.raises(ValueError):
+        jac.indices[0] = 1
+    dense = jac.toarray()
+    np.testing.assert_allclose(jac @ np.ones(jac.shape[1]), dense @ np.ones(jac.shape[1]), rtol=1e-13, atol=1e-10)
+    copy = jac.copy()
+    copy.indices[0] = copy.indices[0]  # a copy owns writable arrays

@@ -363,7 +363,7 @@ class _ReducedSuperLU:
             return x
         x = x + self._once(residual, transpose)
         error, _ = self._backward_error(rhs, x, transpose)
-        if error <= self.backward_tol or not np.all(np.isfinite(x)):
+        if error <= self.backward_tol or not np.isfinite(x).all():
             return x
         # the scaling spoilt the pivoting (a dense row is essential): refactorise unscaled
         self.lu, self.scaled = self._factor(self.matrix), False
@@ -438,7 +438,7 @@ class CondensedFactorization:
         X = self._X
         x1 = y1 - X[:, :, :n_x] @ x2[:N * n_x].reshape(N, n_x, p) - X[:, :, n_x:] @ x2[(N + 1) * n_x:]
         x = np.concatenate([x1.reshape(n_local, p), x2])[plan.col_inverse]
-        if not np.all(np.isfinite(x)):
+        if not np.isfinite(x).all():
             raise SingularMatrixError("linear solve produced non-finite values")
         return x[:, 0] if vector else x
 
@@ -464,7 +464,7 @@ class CondensedFactorization:
         w = Call_T[:, :, :n_x] @ y2[plan.cont_slice].reshape(N, n_x, p) + Call_T[:, :, n_x:] @ y2[plan.dense_red]
         y1 = self._blocks.solve((c1 - w).reshape(n_local, p), transpose=True)
         y = np.concatenate([y1, y2])[plan.row_inverse]
-        if not np.all(np.isfinite(y)):
+        if not np.isfinite(y).all():
             raise SingularMatrixError("linear solve produced non-finite values")
         return y[:, 0] if vector else y
 

@@ -215,6 +215,9 @@ class BlockEvaluator:
         self.pattern: Tuple[IntArray, IntArray] = (all_rows[order].astype(np.int32),
                         np.searchsorted(all_cols[order], np.arange(n + 1)).astype(np.int32))
         self._template = sps.csc_matrix((np.zeros(len(order)), self.pattern[0], self.pattern[1]), shape=(n, n))
+        self._template.has_sorted_indices = True  # (checked once here, a flag on every copy)
+        self._template.indices.setflags(write=False)
+        self._template.indptr.setflags(write=False)
         self._interval_cols = interval_cols
         self._block_cols = block_cols
         # quadrature gradients: columns [block, g] of every interval
@@ -292,9 +295,19 @@ class BlockEvaluator:
             dIdw[:, self.g_cols] += jints[:, B:, :].sum(axis=0).T
             dense += jrows[:, 2 * n_x + n_g:] @ dIdw
         values = np.concatenate([jres.ravel(), dense[self._dense_select]])
-        J = self._template.copy()
-        J.data[:] = values[self._order]
-        return F, J
+        return F, self._jacobian(values[self._order])
+
+    def _jacobian(self, data: FloatArray) -> sps.csc_matrix:
+        """A CSC matrix of the fixed pattern with nonzeros ``data``, without SciPy's format checks.
+
+        The index arrays are the template's, shared by every matrix and read-only (an in-place
+        change of the structure raises instead of corrupting the others); 14 us against 80 us
+        for ``copy()`` and the data assignment.
+        """
+        J = sps.csc_matrix.__new__(sps.csc_matrix)
+        J.__dict__.update(self._template.__dict__)
+        J.data = data
+        return J
 
     def _observables(self, w: ArrayLike, theta: FloatArray) -> None:
         self(w, theta)  # the mapped interval kernel and the ends kernel at (w, theta)

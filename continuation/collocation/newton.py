@@ -152,7 +152,7 @@ def newton(evaluate: Evaluator, w0: ArrayLike, theta: FloatArray, *, tol: float 
     w = np.array(w0, dtype=float)
     scale = 1.0 + np.abs(w) if scale is None else np.asarray(scale, dtype=float)
     f, j = evaluate(w, theta)
-    if not np.all(np.isfinite(f)):
+    if not np.isfinite(f).all():
         return NewtonResult(w, False, 0, np.inf, np.inf, "residual is not finite at the starting point")
     step_norm = np.inf
     previous_step = np.inf
@@ -169,11 +169,11 @@ def newton(evaluate: Evaluator, w0: ArrayLike, theta: FloatArray, *, tol: float 
         while True:
             w_trial = w + damping * dx
             f_trial, j_trial = evaluate(w_trial, theta)
-            if np.all(np.isfinite(f_trial)):
+            if np.isfinite(f_trial).all():
                 if damping == 1.0 and step_norm < 1e-3:
                     break  # quadratic regime: accept the full step
                 simplified = lu.solve(-f_trial)
-                if np.all(np.isfinite(simplified)) and np.max(np.abs(simplified) / scale) <= (1.0 - damping / 4.0) * step_norm:
+                if np.isfinite(simplified).all() and np.max(np.abs(simplified) / scale) <= (1.0 - damping / 4.0) * step_norm:
                     break
             damping *= 0.5
             if damping < min_damping:

@@ -90,13 +90,16 @@ def _lagrange_matrix(nodes: Tuple[float, ...], x: FloatArray) -> FloatArray:
 
 
 def _lagrange_basis(nodes: Tuple[float, ...], x: FloatArray) -> FloatArray:
+    """l_j(x) = prod_{m != j} (x - x_m) / (x_j - x_m), shape (len(x), n): one broadcast and one
+    product over m, in order (the factor m = j is 1: the same rounding as the product term by term)."""
     points = np.asarray(nodes)
     n = len(points)
-    out = np.ones((len(x), n))
-    for j in range(n):  # loop over the d + 1 basis functions, not over mesh points
-        for m in range(n):
-            if m != j:
-                out[:, j] *= (x - points[m]) / (points[j] - points[m])
+    denominators = points[:, None] - points[None, :]
+    diagonal = np.arange(n)
+    denominators[diagonal, diagonal] = 1.0
+    factors = (x[:, None, None] - points[None, None, :]) / denominators[None, :, :]  # (M, j, m)
+    factors[:, diagonal, diagonal] = 1.0
+    out: FloatArray = np.multiply.reduce(factors, axis=2)
     return out
 
 
