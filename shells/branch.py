@@ -158,6 +158,7 @@ class DroploonProblems:
         self.scene = scene
         self.base = discretisation
         self.pressure_stop = pressure_stop
+        self._recent: dict = {}  # nodes (bytes) -> Discretised (see discretised)
         #: the declared shape model (names and descriptions of the observables)
         self.model = shape_model(scene.model)
 
@@ -196,9 +197,19 @@ class DroploonProblems:
         one = compiled_bvp(self.scene.model, 1, self.base.degree, self.base.scheme).layout
         return (problem.n - one.n_x - one.n_g) // one.block
 
+    #: the Discretised of the meshes met last (a branch returns to its current mesh at every point)
+    _RECENT = 8
+
     def discretised(self, nodes) -> Discretised:
         nodes = np.asarray(nodes, dtype=float)
-        return Discretised(self.scene, self.base.with_mesh(nodes), nodes)
+        key = nodes.tobytes()
+        recent = self._recent
+        found = recent.get(key)
+        if found is None:
+            if len(recent) >= self._RECENT:
+                recent.pop(next(iter(recent)))
+            found = recent[key] = Discretised(self.scene, self.base.with_mesh(nodes), nodes.copy())
+        return found
 
     def theta(self, discretised: Discretised) -> np.ndarray:
         full = discretised.theta("area_stretch", 1.0)

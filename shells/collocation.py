@@ -96,9 +96,12 @@ class Discretised:
         return Discretised(self.scene, self.discretisation.with_mesh(nodes), nodes)
 
     def refined(self) -> "Discretised":
-        """The same scene with every mesh interval split in two."""
-        mid = 0.5 * (self.nodes[1:] + self.nodes[:-1])
-        return self.with_nodes(np.sort(np.concatenate([self.nodes, mid])))
+        """The same scene with every mesh interval split in two (built once per instance)."""
+        cached: Optional["Discretised"] = self.__dict__.get("_refined")
+        if cached is None or not np.array_equal(cached.nodes[::2], self.nodes):  # (nodes reassigned)
+            mid = 0.5 * (self.nodes[1:] + self.nodes[:-1])
+            cached = self.__dict__["_refined"] = self.with_nodes(np.sort(np.concatenate([self.nodes, mid])))
+        return cached
 
     def prolongate(self, w: FloatArray, fine: "Discretised") -> FloatArray:
         """Evaluate the collocation polynomials of ``w`` at the unknowns of another mesh."""

@@ -83,7 +83,7 @@ def prolongate(coarse: Discretised, w: FloatArray, fine: Discretised) -> FloatAr
     lay_f, sch_f = fine.bvp.layout, fine.bvp.scheme
     if (lay_f.intervals == 2 * coarse.bvp.layout.intervals and sch_f is coarse.bvp.scheme
             and np.array_equal(fine.nodes[::2], coarse.nodes)
-            and np.allclose(fine.nodes[1::2], 0.5 * (coarse.nodes[1:] + coarse.nodes[:-1]), rtol=0, atol=1e-15)):
+            and np.max(np.abs(fine.nodes[1::2] - 0.5 * (coarse.nodes[1:] + coarse.nodes[:-1]))) <= 1e-15):
         return _prolongate_halved(coarse, w, fine)
     h = np.diff(fine.nodes)
     t_nodes = (fine.nodes[:-1, None] + h[:, None] * sch_f.nodes[None, :]).ravel()
