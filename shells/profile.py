@@ -194,6 +194,27 @@ def profile_dataset(sol) -> xr.Dataset:
     return ds
 
 
+def _inverted(law, sigma_s, lambda_phi, psi, r, s0, interpolated) -> np.ndarray:
+    """lambda_s of a local law at points off the apex: the law inverted for the state sigma_s.
+
+    By the law's compiled function (:func:`shells.measures.rim_anisotropy`: Newton with exact
+    derivatives, generated C where available) from the interpolated algebraic unknowns; where it
+    does not converge, by the NumPy iteration (:func:`shells.algebraic.invert_meridional_stretch`);
+    where that fails too (e.g. a linear law pushed to lambda_s <= 0), the interpolation is kept.
+    """
+    from .measures import rim_anisotropy  # (measures is heavier; profile is imported by solve)
+
+    start = np.clip(interpolated, 1e-3, None)
+    lambda_s = np.asarray(rim_anisotropy(law, sigma_s, lambda_phi, psi, r, s0, guess=start)["lambda_s"], dtype=float)
+    failed = ~np.isfinite(lambda_s)
+    if failed.any():
+        try:
+            lambda_s[failed] = invert_meridional_stretch(law, sigma_s[failed], lambda_phi[failed], initial=start[failed])
+        except ArithmeticError:
+            lambda_s[failed] = interpolated[failed]
+    return lambda_s
+
+
 def profile_on_grid(discretised, w: np.ndarray, t: np.ndarray) -> dict:
     """Profile variables at normalised arclengths t in [0, 1] (NumPy arrays of len(t)).
 
@@ -220,9 +241,7 @@ def profile_on_grid(discretised, w: np.ndarray, t: np.ndarray) -> dict:
             lambda_s[apex] = _apex_stretch(discretised, w)
             lambda_phi[apex] = lambda_s[apex]
         interpolated = evaluate_algebraic(discretised, w, np.asarray(t)[~apex])[model.algebraic_index("lambda_s")]
-        try:  # the law inverted for the state sigma_s, from the interpolated algebraic unknowns
-            lambda_s[~apex] = invert_meridional_stretch(law, sigma_s[~apex], lambda_phi[~apex], initial=np.clip(interpolated, 1e-3, None))
-        except ArithmeticError:  # e.g. a linear law pushed to lambda_s <= 0: keep the interpolation
-            lambda_s[~apex] = interpolated
+        inner = ~apex
+        lambda_s[inner] = _inverted(law, sigma_s[inner], lambda_phi[inner], psi[inner], r[inner], s0[inner], interpolated)
         sigma_phi = law.stresses(lambda_s, lambda_phi)[1]
     return {"r": r, "z": z, "psi": psi, "lambda_s": lambda_s, "lambda_phi": lambda_phi, "sigma_s": sigma_s, "sigma_phi": sigma_phi}
