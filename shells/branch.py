@@ -45,6 +45,7 @@ from continuation.collocation import prolongate
 from continuation.collocation.problem import CollocationFunctions
 from continuation.forked import ForkedRun, can_fork
 
+from .algebraic import consistent_algebraic
 from .collocation import adapted_nodes, compiled_bvp
 from .measures import recorded_measures
 from .mesh import Discretisation, graded_mesh
@@ -377,7 +378,11 @@ class _MeshController:
         for _ in range(8):
             nodes = adapted_nodes(disc, w, intervals)
             candidate = problems.discretised(nodes)
-            sol = solve_discretised(candidate, "area_stretch", p, prolongate(disc, w, candidate), tol=1e-11, max_iter=25)
+            start = prolongate(disc, w, candidate)
+            sol = solve_discretised(candidate, "area_stretch", p, start, tol=1e-11, max_iter=25)
+            if not sol.converged:  # near a tension-free state: the algebraic unknowns re-solved from the states
+                sol = solve_discretised(candidate, "area_stretch", p, consistent_algebraic(candidate, start), tol=1e-11,
+                                        max_iter=25)
             if not sol.converged:
                 if intervals >= self.settings.max_intervals:
                     return None
@@ -416,6 +421,9 @@ class _MeshController:
                 trial = tension_zero_near(candidate, start, target, toward=self._step_start)
             else:
                 trial = solve_discretised(candidate, control, target, start, tol=1e-11, max_iter=40)
+                if not trial.converged:  # as in adapt
+                    trial = solve_discretised(candidate, control, target, consistent_algebraic(candidate, start), tol=1e-11,
+                                              max_iter=40)
             if trial is None or not trial.converged:
                 continue  # try a finer mesh from the last good solution
             disc, w, sol = candidate, trial.w, trial
@@ -467,7 +475,7 @@ class _MeshController:
         Returns the point's error estimates (:func:`shells.solve.estimate_errors_at`).
         """
         disc = self.problems.discretised(self.problems.nodes(point.theta))
-        errors = estimate_errors_at(disc, point.u, point.p)
+        errors = estimate_errors_at(disc, point.u, point.p, fine_start=self._refined_start(disc, point.u))
         refined = errors.get("refined_outputs")
         if len(disc.nodes) - 1 >= self.settings.max_intervals:
             return errors  # nothing finer to try: kept as located

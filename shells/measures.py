@@ -127,8 +127,9 @@ def rim_anisotropy(law, sigma_s, lambda_phi, psi, r, s0, guess=None, *, max_call
     Returns
     -------
     dict of arrays: ``lambda_s``, ``anisotropy`` (a), ``anisotropy_slope`` (a'),
-    ``lambda_s_slope`` (lambda_s'), ``lambda_phi_slope`` (lambda_phi').  nan where the inversion
-    does not converge (residual of the law above 1e-12).
+    ``lambda_s_slope`` (lambda_s'), ``lambda_phi_slope`` (lambda_phi'), and ``aux`` (the law's
+    auxiliary unknowns, shape (n_aux,) + the points' shape).  nan where the inversion does not
+    converge (residual of the law above 1e-12).
     """
     sigma_s, lambda_phi, psi, r, s0 = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (sigma_s, lambda_phi, psi, r, s0)))
     shape, n = sigma_s.shape, sigma_s.size
@@ -155,7 +156,11 @@ def rim_anisotropy(law, sigma_s, lambda_phi, psi, r, s0, guess=None, *, max_call
            "lambda_s_slope": ls_rate.copy(), "lambda_phi_slope": lp_rate.copy()}
     for values in out.values():
         values[~converged] = np.nan
-    return {key: values.reshape(shape) for key, values in out.items()}
+    result = {key: values.reshape(shape) for key, values in out.items()}
+    aux = z[1:].copy()
+    aux[:, ~converged] = np.nan
+    result["aux"] = aux.reshape((law.n_aux,) + shape)  # the law's auxiliary unknowns (rows)
+    return result
 
 
 def rim_values(discretised, w: np.ndarray) -> dict:

@@ -17,6 +17,7 @@ import numpy as np
 from continuation import DroploonError
 from continuation.collocation import factorize_jacobian, newton
 
+from .algebraic import consistent_algebraic
 from .analytic import sector_radius
 from .collocation import Discretised
 from .mesh import Discretisation
@@ -681,7 +682,8 @@ def estimate_errors_at(discretised: Discretised, w: np.ndarray, area_stretch: fl
             fine_outputs, refined = w1_outputs, (fine, w1)
             slopes = _sensitivity(fine, w0, theta_fine, lu, pressure_only=True)
     if fine_outputs is None:
-        starts = (lambda: w0, lambda: fine_start(fine)) if fine_start is not None else (lambda: w0,)
+        starts = [lambda: w0] + ([lambda: fine_start(fine)] if fine_start is not None else [])
+        starts.append(lambda: consistent_algebraic(fine, w0))  # the algebraic unknowns re-solved from the states
         for start in starts:
             fine_sol = solve_discretised(fine, "area_stretch", area_stretch, start(), tol=1e-12, max_iter=20)
             if fine_sol.converged:

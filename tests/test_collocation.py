@@ -204,3 +204,32 @@ def test_pressure_above_the_maximum_has_no_solution():
     scene = shells.Scene(shells.NeoHooke(alpha=1.0), capillary_ratio=0.5)
     with pytest.raises(shells.ConvergenceError, match="maximum pressure"):
         shells.solve(scene, pressure=50.0)
+
+
+@pytest.mark.parametrize("law", [shells.NeoHooke(alpha=1.0), shells.CompressibleNeoHooke(alpha=2.0, shear_to_lame=0.3),
+                                 shells.NonlinearHooke(alpha=1.0, poisson=0.4)], ids=lambda law: law.name)
+def test_consistent_algebraic_unknowns_are_restored_from_the_states(law):
+    """shells.algebraic.consistent_algebraic re-solves lambda_s (and the auxiliaries) from the states:
+    a solution's algebraic unknowns, perturbed, come back; its states and globals are untouched."""
+    from shells.algebraic import consistent_algebraic
+
+    sol = shells.solve(shells.Scene(law, 0.5), area_stretch=1.6)
+    disc, w = sol.discretised, sol.w
+    lay = disc.bvp.layout
+    z, end = lay.states(w)
+    y = lay.algebraic(w)
+    rng = np.random.default_rng(3)
+    perturbed = lay.pack(z, y * (1.0 + 1e-2 * rng.standard_normal(y.shape)), end, lay.globals(w))
+    restored = consistent_algebraic(disc, perturbed)
+    np.testing.assert_allclose(lay.algebraic(restored), y, rtol=1e-10, atol=1e-12)
+    np.testing.assert_array_equal(lay.states(restored)[0], z)
+    np.testing.assert_array_equal(lay.globals(restored), lay.globals(w))
+    residual = disc.residual_and_outputs(restored, sol.theta)[0]
+    assert np.max(np.abs(residual)) < 1e-9 < np.max(np.abs(disc.residual_and_outputs(perturbed, sol.theta)[0]))
+
+
+def test_consistent_algebraic_leaves_a_global_law_alone():
+    from shells.algebraic import consistent_algebraic
+
+    sol = shells.solve(shells.Scene(shells.Gibbs(alpha=1.0), 0.5), area_stretch=1.6)
+    assert consistent_algebraic(sol.discretised, sol.w) is sol.w

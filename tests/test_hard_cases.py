@@ -187,8 +187,10 @@ def test_refined_problem_carried_along_the_branch():
     change of u, converges.  Every point gets a finite estimate, and the estimates of the last
     points agree with the true error within 10x: the reference is a solve on one fixed mesh of
     4 x 54 equidistributed intervals carried along the last points the same way (Newton from
-    the interpolated solution fails there too).
+    the interpolated solution fails there too; where the carried start fails as well, the start
+    with its algebraic unknowns re-solved from the states, shells.algebraic.consistent_algebraic).
     """
+    from shells.algebraic import consistent_algebraic
     from shells.collocation import Discretised, adapted_nodes
     from shells.solve import DEFAULT_DISCRETISATION, solve_discretised
 
@@ -212,6 +214,8 @@ def test_refined_problem_carried_along_the_branch():
         here = disc.prolongate(pt.u, fine)
         start = here if reference is None else reference + (here - moved_from)
         sol = solve_discretised(fine, "area_stretch", pt.p, start, tol=1e-12, max_iter=40)
+        if not sol.converged:  # the algebraic unknowns re-solved from the states (the start only: Newton decides)
+            sol = solve_discretised(fine, "area_stretch", pt.p, consistent_algebraic(fine, start), tol=1e-12, max_iter=40)
         if not sol.converged:  # (rounding can stall it above tol: that point is not checked)
             continue
         reference, moved_from = sol.w, here

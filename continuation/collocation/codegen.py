@@ -48,6 +48,10 @@ Safety:
   function; nothing raises;
 * a background build (``auto``) takes the same lock and publishes the same way; its result is
   checked like any cached file when a later process loads it.
+
+:func:`source_library` does the same for hand-written C (the static condensation,
+:mod:`continuation.collocation.ccondense`): keyed by the source, compiled and published the same
+way; its caller loads it with :mod:`ctypes` and checks it.
 """
 from __future__ import annotations
 
@@ -64,7 +68,7 @@ import numpy as np
 if TYPE_CHECKING:
     import subprocess
 
-__all__ = ["CodegenWarning", "mode", "cache_dir", "find_compiler", "compiled_functions", "library_path",
+__all__ = ["CodegenWarning", "mode", "cache_dir", "find_compiler", "compiled_functions", "library_path", "source_library",
            "FLAGS", "SWITCH", "CACHE_VARIABLE"]
 
 logger = logging.getLogger("continuation.codegen")
@@ -548,6 +552,60 @@ def compiled_functions(functions: Sequence[ca.Function], *, enabled: Optional[bo
     except Exception as error:  # never required: any failure leaves the CasADi functions in use
         tell(f"generated C failed ({type(error).__name__}: {error}); the CasADi functions are used")
         return list(functions)
+
+
+def source_library(name: str, source: str) -> Optional[Path]:
+    """The cached shared library compiled from the C ``source`` (hand-written, not generated).
+
+    The same switch, cache, lock and checksums as the generated kernels: ``auto`` returns it if
+    it is cached and intact, else starts its build in the background and returns None (this
+    process goes on without it); ``1`` compiles it now if needed; ``0``, no compiler or any
+    failure: None.  The key hashes the source, the compiler and the flags.  The caller loads
+    and checks the library (a file that fails its checksum is deleted and rebuilt).
+    """
+    import hashlib
+
+    setting = mode()
+    compiler = find_compiler()
+    if setting == "0" or compiler is None:
+        return None
+    digest = hashlib.sha256()
+    for part in (source, _compiler_identity(compiler), " ".join(FLAGS)):
+        digest.update(part.encode())
+        digest.update(b"\0")
+    path = cache_dir() / f"{_safe(name)}-{digest.hexdigest()[:24]}.so"
+    lock = _lock_path(path)
+    try:
+        if setting == "1":
+            _wait_for_unlock(lock)
+        if path.exists():
+            problem = _intact(path)
+            if problem is None:
+                return path
+            if not lock.exists():
+                warnings.warn(f"C library cache: {path} {problem}; deleted and rebuilt", CodegenWarning, stacklevel=2)
+                _remove(path)
+        if setting != "1":
+            _start_background_builds(compiler, [(source, path)])
+            return None
+        path.parent.mkdir(parents=True, exist_ok=True)
+        while not _take_lock(lock):  # another process builds it: wait, then take what it built
+            _wait_for_unlock(lock)
+            if path.exists() and _intact(path) is None:
+                return path
+        try:
+            build = _Build(compiler, source, path)
+        except OSError:
+            _remove_quietly(lock)
+            raise
+        problem = build.finish()  # (releases the lock)
+        if problem is not None:
+            warnings.warn(f"C library {name}: {problem}", CodegenWarning, stacklevel=2)
+            return None
+        return path
+    except OSError as error:
+        logger.info("C library %s: %s", name, error)
+        return None
 
 
 def _compiled(functions: Sequence[ca.Function], tell: Callable[[str], None], wait: bool = True) -> List[ca.Function]:

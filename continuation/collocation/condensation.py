@@ -54,6 +54,7 @@ from ..linalg import (
     superlu_factorize,
     superlu_solve,
 )
+from . import ccondense
 
 if TYPE_CHECKING:
     import scipy.linalg.lapack as lapack
@@ -188,7 +189,7 @@ class _Structure:
 class _Plan:
     """Index maps for one number k of borders."""
 
-    def __init__(self, st: _Structure, k: int, dense_limit: int) -> None:
+    def __init__(self, st: _Structure, k: int, dense_limit: int, compiled: bool = False) -> None:
         self.k = k
         N, n_x, n_g, m = st.N, st.n_x, st.n_g, st.m
         self.n_r = n_r = st.n_r0 + k
@@ -196,22 +197,30 @@ class _Plan:
         self.n_d = n_d = st.n_d0 + k  # dense coupled rows incl. border rows
         self.n_c = n_c = n_x + n_d  # Call rows: continuity rows, dense rows
         self.dense = n_r <= dense_limit
-        # the stage blocks form a block-diagonal matrix, factorised as one band matrix
-        # (LAPACK gbtrf; partial pivoting cannot mix blocks), in band storage of
-        # ldab = 2 kl + ku + 1 rows; Bloc is stored as the (N m, r) right-hand side, column-major
+        #: the C condensation (ccondense) does the work: the stage blocks (N, m, m) and Bloc (N, m, r)
+        #: row-major; otherwise the stage blocks form a block-diagonal matrix, factorised as one band
+        #: matrix (LAPACK gbtrf; partial pivoting cannot mix blocks), in band storage of
+        #: ldab = 2 kl + ku + 1 rows, and Bloc is the (N m, r) right-hand side, column-major
+        self.compiled = compiled and self.dense
         self.kl = self.ku = kl = max(m - 1, 0)
         self.ldab = ldab = 3 * kl + 1
         n_local = N * m
-        self.offsets = (0, ldab * n_local, ldab * n_local + n_local * r,
-                        ldab * n_local + n_local * r + N * n_c * m)
+        stage = N * m * m if self.compiled else ldab * n_local
+        self.offsets = (0, stage, stage + n_local * r, stage + n_local * r + N * n_c * m)
         oA, oB, oC, oS = self.offsets
         self.size = oS + (n_r * n_r if self.dense else 0)
         kind, i_, a_, b_ = st.kind, st.i, st.a, st.b
         dst = np.empty(kind.size, dtype=np.int64)
         sel = kind == 0
-        dst[sel] = oA + (i_[sel] * m + b_[sel]) * ldab + 2 * kl + a_[sel] - b_[sel]
+        if self.compiled:
+            dst[sel] = oA + (i_[sel] * m + a_[sel]) * m + b_[sel]
+        else:
+            dst[sel] = oA + (i_[sel] * m + b_[sel]) * ldab + 2 * kl + a_[sel] - b_[sel]
         sel = kind == 1
-        dst[sel] = oB + b_[sel] * n_local + i_[sel] * m + a_[sel]
+        if self.compiled:
+            dst[sel] = oB + (i_[sel] * m + a_[sel]) * r + b_[sel]
+        else:
+            dst[sel] = oB + b_[sel] * n_local + i_[sel] * m + a_[sel]
         sel = kind == 2
         dst[sel] = oC + (i_[sel] * n_c + a_[sel]) * m + b_[sel]
         sel = kind == 3
@@ -244,7 +253,10 @@ class _Plan:
         self.col_inverse = np.argsort(self.col_perm)
         self.n_local = N * m
         if self.dense:
-            self.pos1, self.pos2, self.pos3 = pos1.ravel(), pos2.ravel(), pos3.ravel()
+            self.pos1, self.pos2, self.pos3 = (np.ascontiguousarray(a.ravel(), dtype=np.int64) for a in (pos1, pos2, pos3))
+            self.dense_red = np.ascontiguousarray(dense_red, dtype=np.int64)
+            #: addresses for the C condensation (an address costs ~3.5 us to take)
+            self.addresses = tuple(a.ctypes.data for a in (self.pos1, self.pos2, self.pos3, self.dense_red))
             return
         # ---- sparse reduced matrix: the structural nonzeros and where every contribution goes
         active = np.concatenate([st.active, np.ones((N, k), dtype=bool)], axis=1)  # (N, n_c)
@@ -274,14 +286,20 @@ class _Plan:
 class _ReducedDense:
     """LAPACK LU (getrf) of the dense reduced matrix."""
 
-    def __init__(self, matrix: FloatArray) -> None:
+    def __init__(self, matrix: FloatArray, factored: Optional[IntArray] = None) -> None:
+        """``factored``: the matrix holds getrf's factors already, with these 1-based pivots (the C path)."""
+        if factored is not None:
+            self.lu: FloatArray = matrix
+            self.piv: IntArray = factored - 1  # SciPy's getrs wrapper takes them 0-based
+            self.pivots = factored
+            return
         lu, piv, info = lapack.dgetrf(matrix, overwrite_a=1)
         if info > 0:
             raise SingularMatrixError(f"reduced matrix is exactly singular (zero pivot {info})")
         if info < 0:  # pragma: no cover - argument error
             raise ValueError(f"illegal argument {-info} to dgetrf")
-        self.lu: FloatArray = lu
-        self.piv: IntArray = piv
+        self.lu = lu
+        self.piv = piv
 
     def solve(self, rhs: FloatArray, transpose: bool) -> FloatArray:
         solution: FloatArray = lapack.dgetrs(self.lu, self.piv, rhs, trans=1 if transpose else 0)[0]
@@ -395,6 +413,26 @@ class _Blocks:
         return -1 if swaps % 2 else 1
 
 
+class _CBlocks:
+    """LU factors of the stage blocks from the C condensation: A (N, m, m) row-major, pivots (N, m)."""
+
+    __slots__ = ("library", "lu", "piv")
+
+    def __init__(self, library: "ccondense.Library", lu: FloatArray, piv: IntArray) -> None:
+        self.library, self.lu, self.piv = library, lu, piv
+
+    def solve(self, rhs: FloatArray, transpose: bool = False) -> FloatArray:
+        """A^-1 rhs (or A^-T rhs) for rhs of shape (N m, p)."""
+        return self.library.blocks_solve(self.lu, self.piv, rhs, transpose)
+
+    def determinant_sign(self) -> int:
+        diagonal = np.diagonal(self.lu, axis1=1, axis2=2)
+        if np.any(diagonal == 0.0):
+            return 0
+        swaps = np.count_nonzero(self.piv != np.arange(self.piv.shape[1])) + np.count_nonzero(diagonal < 0.0)
+        return -1 if swaps % 2 else 1
+
+
 class CondensedFactorization:
     """LU of a (bordered) collocation matrix M by static condensation (see the module docstring).
 
@@ -402,12 +440,14 @@ class CondensedFactorization:
     (n + k, p), and ``determinant_sign()``.
     """
 
-    def __init__(self, solver: CondensedSolver, plan: _Plan, blocks: _Blocks, X: FloatArray, Call: FloatArray,
-                 reduced: _Reduced) -> None:
+    def __init__(self, solver: CondensedSolver, plan: _Plan, blocks: Union[_Blocks, _CBlocks], X: FloatArray,
+                 Call: FloatArray, reduced: _Reduced) -> None:
         self.solver, self.plan = solver, plan
         self._blocks, self._X, self._Call = blocks, X, Call
         self._reduced = reduced
         self._sign: Optional[int] = None
+        #: addresses and sizes for the C solve (set by the C factorisation)
+        self.c_arguments: Tuple[int, ...] = ()
         self.shape = (solver.n + plan.k,) * 2
 
     def _matrix_rhs(self, rhs: ArrayLike, permutation: IntArray) -> Tuple[FloatArray, bool]:
@@ -429,7 +469,19 @@ class CondensedFactorization:
         N, n_x, n_local = st.N, st.n_x, plan.n_local
         b, vector = self._matrix_rhs(rhs, plan.row_perm)  # [local rows | reduced rows], a copy
         p = b.shape[1]
-        y1 = self._blocks.solve(b[:n_local]).reshape(N, st.m, p)  # A^-1 b1
+        blocks = self._blocks
+        if isinstance(blocks, _CBlocks):  # one call: b becomes [x1 | x2]
+            (N_, m, r, n_c, n_x_, n_r, a_lu, a_piv, a_X, a_C, a_S, a_pivots, getrs, top, a_dense, n_d) = self.c_arguments
+            address = b.ctypes.data
+            info = blocks.library.solve(N, m, r, n_c, n_x, n_r, p, a_lu, a_piv, a_X, a_C, a_S, a_pivots, getrs, top,
+                                        a_dense, n_d, address, address + 8 * n_local * p)
+            if info != 0:  # pragma: no cover - argument error or no memory
+                raise ValueError(f"C condensation solve failed (info {info})")
+            x = b[plan.col_inverse]
+            if not np.isfinite(x).all():
+                raise SingularMatrixError("linear solve produced non-finite values")
+            return x[:, 0] if vector else x
+        y1 = blocks.solve(b[:n_local]).reshape(N, st.m, p)  # A^-1 b1
         t = self._Call @ y1  # C A^-1 b1, by interval
         b2 = b[n_local:]
         b2[plan.cont_slice] -= t[:, :n_x].reshape(N * n_x, p)
@@ -533,12 +585,15 @@ class CondensedSolver:
     """
 
     def __init__(self, layout: Layout, pattern: Pattern, *, left_rows: int, dense_limit: int = DENSE_LIMIT,
-                 permc_spec: str = "NATURAL") -> None:
+                 permc_spec: str = "NATURAL", compiled: Optional[bool] = None) -> None:
         self.layout = layout
         self.structure = _Structure(layout, pattern, left_rows)
         self.n = layout.size
         self.dense_limit = int(dense_limit)
         self.permc_spec = permc_spec
+        #: the C condensation (:mod:`continuation.collocation.ccondense`) for dense reduced systems;
+        #: ``compiled=None``: where it is available (decided once per process), False: never
+        self.library = None if compiled is False else ccondense.library()
         self._plans: Dict[int, _Plan] = {}
         self._assemblers: Dict[int, BorderedAssembler] = {}
 
@@ -555,7 +610,7 @@ class CondensedSolver:
     def plan(self, k: int) -> _Plan:
         """Index maps for k borders (built on first use)."""
         if k not in self._plans:
-            self._plans[k] = _Plan(self.structure, k, self.dense_limit)
+            self._plans[k] = _Plan(self.structure, k, self.dense_limit, compiled=self.library is not None)
         return self._plans[k]
 
     def __call__(self, jacobian_values: ArrayLike, border_columns: Optional[ArrayLike] = None,
@@ -604,11 +659,13 @@ class CondensedSolver:
         N, n_x, m = st.N, st.n_x, st.m
         r, n_c, n_r, n_r0, n_local = plan.r, plan.n_c, plan.n_r, st.n_r0, plan.n_local
         oA, oB, oC, oS = plan.offsets
-        buffer = np.zeros(plan.size)
+        buffer = np.zeros(plan.size + 1)  # (+ 1: where the C condensation leaves its smallest pivot)
         if plan.dense:
             buffer[plan.dst] = values
         else:
             buffer[plan.dst_blocks] = values[plan.src_blocks]
+        if plan.compiled:
+            return self._factorize_compiled(plan, buffer, values, largest, border_columns, border_rows, corner)
         band = buffer[oA:oB].reshape((plan.ldab, n_local), order="F")
         Bloc = buffer[oB:oC].reshape((n_local, r), order="F")
         Call = buffer[oC:oS].reshape(N, n_c, m)
@@ -627,13 +684,13 @@ class CondensedSolver:
         X = blocks.solve(Bloc).reshape(N, m, r)  # A^-1 B by interval
         correction = Call @ X  # C A^-1 B by interval: (N, n_c, r)
         if plan.dense:
-            S = buffer[oS:].reshape((n_r, n_r), order="F")
+            S = buffer[oS:plan.size].reshape((n_r, n_r), order="F")
             if k:
                 assert border_columns is not None and border_rows is not None and corner is not None
                 S[:n_r0, n_r0:] = border_columns[st.red_rows]
                 S[n_r0:, :n_r0] = border_rows[:, st.red_cols]
                 S[n_r0:, n_r0:] = corner
-            flat = buffer[oS:]
+            flat = buffer[oS:plan.size]
             flat[plan.pos1] -= correction[:, :, :n_x].ravel()
             flat[plan.pos2] -= correction[:, :n_x, n_x:].ravel()
             flat[plan.pos3] -= correction[:, n_x:, n_x:].sum(axis=0).ravel()
@@ -649,6 +706,47 @@ class CondensedSolver:
             data = cast(FloatArray, np.bincount(plan.slots, weights=np.concatenate(parts), minlength=plan.nnz))
             reduced = _ReducedSuperLU(plan, data, self.permc_spec)
         return CondensedFactorization(self, plan, blocks, X, Call, reduced)
+
+    def _factorize_compiled(self, plan: _Plan, buffer: FloatArray, values: FloatArray, largest: float,
+                            border_columns: Optional[FloatArray], border_rows: Optional[FloatArray],
+                            corner: Optional[FloatArray]) -> CondensedFactorizationLike:
+        """factorize() for a dense reduced system by the C condensation (one call after the gather)."""
+        st, k = self.structure, plan.k
+        N, n_x, m = st.N, st.n_x, st.m
+        r, n_c, n_r, n_r0 = plan.r, plan.n_c, plan.n_r, st.n_r0
+        oA, oB, oC, oS = plan.offsets
+        A = buffer[oA:oB].reshape(N, m, m)
+        X = buffer[oB:oC].reshape(N, m, r)  # Bloc, then A^-1 Bloc
+        Call = buffer[oC:oS].reshape(N, n_c, m)
+        S = buffer[oS:plan.size].reshape((n_r, n_r), order="F")
+        if k:
+            assert border_columns is not None and border_rows is not None and corner is not None
+            X[:, :, r - k:] = border_columns[st.local_rows]
+            Call[:, n_c - k:, :] = np.swapaxes(border_rows[:, st.q_cols], 0, 1)
+            S[:n_r0, n_r0:] = border_columns[st.red_rows]
+            S[n_r0:, :n_r0] = border_rows[:, st.red_cols]
+            S[n_r0:, n_r0:] = corner
+        lib = self.library
+        assert lib is not None
+        integers = np.empty(N * m + n_r, dtype=np.int32)  # the stage pivots, then the reduced ones
+        piv, pivots = integers[:N * m].reshape(N, m), integers[N * m:]
+        base, ints = buffer.ctypes.data, integers.ctypes.data  # (the arrays are views of these two)
+        pos1, pos2, pos3, _ = plan.addresses
+        info = lib.factor(N, m, r, n_c, n_x, n_r, base + 8 * oA, ints, base + 8 * oB, base + 8 * oC, base + 8 * oS,
+                          pos1, pos2, pos3, ints + 4 * N * m, lib.getrf, base + 8 * plan.size)
+        smallest = float(buffer[plan.size])
+        # as in the band path: a stage pivot below 1/BLOCK_CONDITION_LIMIT of the largest entry
+        if info == -1 or not smallest * BLOCK_CONDITION_LIMIT > largest:
+            return self._fallback(values, border_columns, border_rows, corner, k)
+        if info > 0:
+            raise SingularMatrixError(f"reduced matrix is exactly singular (zero pivot {info})")
+        if info < 0:  # pragma: no cover - argument error or no memory
+            raise ValueError(f"C condensation failed (info {info})")
+        factorization = CondensedFactorization(self, plan, _CBlocks(lib, A, piv), X, Call, _ReducedDense(S, factored=pivots))
+        # the fixed arguments of the C solve (condense_solve before the right-hand side)
+        factorization.c_arguments = (N, m, r, n_c, n_x, n_r, base + 8 * oA, ints, base + 8 * oB, base + 8 * oC,
+                                     base + 8 * oS, ints + 4 * N * m, lib.getrs, st.top, plan.addresses[3], plan.n_d)
+        return factorization
 
     # ------------------------------------------------------------------ fallback
     def _fallback(self, values: FloatArray, border_columns: Optional[FloatArray], border_rows: Optional[FloatArray],
