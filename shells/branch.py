@@ -248,6 +248,20 @@ class DroploonProblems:
 DEFERRED = ("deferred_refined_mesh", "deferred_refined_w")
 
 
+def _solve_carried(candidate: Discretised, control: str, target: float, start: np.ndarray, max_iter: int):
+    """Newton on another mesh from a solution carried there (prolongated), to 1e-11.
+
+    Near a tension-free state the carried algebraic unknowns leave residuals Newton cannot
+    descend from: where it fails, again with them re-solved from the states
+    (:func:`shells.algebraic.consistent_algebraic`).
+    """
+    sol = solve_discretised(candidate, control, target, start, tol=1e-11, max_iter=max_iter)
+    if not sol.converged:
+        sol = solve_discretised(candidate, control, target, consistent_algebraic(candidate, start), tol=1e-11,
+                                max_iter=max_iter)
+    return sol
+
+
 class _MeshController:
     """Point callback (error estimate) and mesh adaptation for one branch."""
 
@@ -379,10 +393,7 @@ class _MeshController:
             nodes = adapted_nodes(disc, w, intervals)
             candidate = problems.discretised(nodes)
             start = prolongate(disc, w, candidate)
-            sol = solve_discretised(candidate, "area_stretch", p, start, tol=1e-11, max_iter=25)
-            if not sol.converged:  # near a tension-free state: the algebraic unknowns re-solved from the states
-                sol = solve_discretised(candidate, "area_stretch", p, consistent_algebraic(candidate, start), tol=1e-11,
-                                        max_iter=25)
+            sol = _solve_carried(candidate, "area_stretch", p, start, max_iter=25)
             if not sol.converged:
                 if intervals >= self.settings.max_intervals:
                     return None
@@ -420,10 +431,7 @@ class _MeshController:
             elif control == "compression_onset":  # min tension = 0: located again on the new mesh
                 trial = tension_zero_near(candidate, start, target, toward=self._step_start)
             else:
-                trial = solve_discretised(candidate, control, target, start, tol=1e-11, max_iter=40)
-                if not trial.converged:  # as in adapt
-                    trial = solve_discretised(candidate, control, target, consistent_algebraic(candidate, start), tol=1e-11,
-                                              max_iter=40)
+                trial = _solve_carried(candidate, control, target, start, max_iter=40)
             if trial is None or not trial.converged:
                 continue  # try a finer mesh from the last good solution
             disc, w, sol = candidate, trial.w, trial

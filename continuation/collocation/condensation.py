@@ -447,7 +447,7 @@ class CondensedFactorization:
         self._reduced = reduced
         self._sign: Optional[int] = None
         #: addresses and sizes for the C solve (set by the C factorisation)
-        self.c_arguments: Tuple[int, ...] = ()
+        self.c_arguments: Tuple[Tuple[int, ...], Tuple[int, ...]] = ((), ())
         self.shape = (solver.n + plan.k,) * 2
 
     def _matrix_rhs(self, rhs: ArrayLike, permutation: IntArray) -> Tuple[FloatArray, bool]:
@@ -471,10 +471,9 @@ class CondensedFactorization:
         p = b.shape[1]
         blocks = self._blocks
         if isinstance(blocks, _CBlocks):  # one call: b becomes [x1 | x2]
-            (N_, m, r, n_c, n_x_, n_r, a_lu, a_piv, a_X, a_C, a_S, a_pivots, getrs, top, a_dense, n_d) = self.c_arguments
+            sizes, arrays = self.c_arguments
             address = b.ctypes.data
-            info = blocks.library.solve(N, m, r, n_c, n_x, n_r, p, a_lu, a_piv, a_X, a_C, a_S, a_pivots, getrs, top,
-                                        a_dense, n_d, address, address + 8 * n_local * p)
+            info = blocks.library.solve(*sizes, p, *arrays, address, address + 8 * n_local * p)
             if info != 0:  # pragma: no cover - argument error or no memory
                 raise ValueError(f"C condensation solve failed (info {info})")
             x = b[plan.col_inverse]
@@ -743,9 +742,10 @@ class CondensedSolver:
         if info < 0:  # pragma: no cover - argument error or no memory
             raise ValueError(f"C condensation failed (info {info})")
         factorization = CondensedFactorization(self, plan, _CBlocks(lib, A, piv), X, Call, _ReducedDense(S, factored=pivots))
-        # the fixed arguments of the C solve (condense_solve before the right-hand side)
-        factorization.c_arguments = (N, m, r, n_c, n_x, n_r, base + 8 * oA, ints, base + 8 * oB, base + 8 * oC,
-                                     base + 8 * oS, ints + 4 * N * m, lib.getrs, st.top, plan.addresses[3], plan.n_d)
+        # the fixed arguments of the C solve (condense_solve's sizes before p, its factors after)
+        factorization.c_arguments = ((N, m, r, n_c, n_x, n_r),
+                                     (base + 8 * oA, ints, base + 8 * oB, base + 8 * oC, base + 8 * oS, ints + 4 * N * m,
+                                      lib.getrs, st.top, plan.addresses[3], plan.n_d))
         return factorization
 
     # ------------------------------------------------------------------ fallback
